@@ -46,6 +46,7 @@ def only(report, prefix):
 def test_gc1_alone():
     report = only(check_constraints(_modified(_quarter("hemisphere"), theta_x=(0, 0.05))), "GC1")
     assert report.names == ["GC1a"] and "theta_x1 = 0.05" in report.summary()
+    assert report.total_amount == pytest.approx(0.05)
     report = only(check_constraints(_modified(_quarter("hemisphere"),
                                               theta_Fy=(0, 1.5))), "GC1")
     assert report.names == ["GC1b"] and "theta_Fy1" in report.summary()
@@ -62,6 +63,7 @@ def test_gc3_alone():
     genes[0] = 3.5                                   # R_x1 above the default 3 m bound
     report = only(Design(paper_target("semi-ellipsoid"), 5, genes).constraints(), "GC3")
     assert report.names == ["GC3a"] and "R_x1 = 3.5" in report.summary()
+    assert report.total_amount == pytest.approx(0.5)
     design = paper_design("semi-ellipsoid")
     report = only(design.constraints(ConstraintSettings(angle_bounds=(0.11, np.pi / 2))), "GC3")
     assert report.names == ["GC3c"] and "theta_Fx2" in report.summary()
@@ -81,6 +83,7 @@ def test_gc5_alone():
     genes[5] = genes[4] + 0.01                       # theta_Fx3 crowds theta_Fx2
     report = only(Design(paper_target("hemisphere"), 5, genes).constraints(), "GC5")
     assert report.names == ["GC5b"]
+    assert report.total_amount == pytest.approx(2 * 0.01)   # x family and its y mirror
     disabled = ConstraintSettings(min_angle_gap=0.0, min_final_angle_gap=0.0)
     assert Design(paper_target("hemisphere"), 5, genes).constraints(disabled).ok
 
@@ -90,6 +93,20 @@ def test_gc6_alone():
     genes[4], genes[5] = genes[5], genes[4]          # final order of x2 and x3 swapped
     report = only(Design(paper_target("hemisphere"), 5, genes).constraints(), "GC6")
     assert "x2" in report.summary() and "x3" in report.summary()
+    assert report.violations[0].amount == pytest.approx(abs(genes[5] - genes[4]))
+    assert all(v.amount > 0 for v in report.violations)
+
+
+def test_violation_amounts_grow_with_the_violation():
+    """Graded penalties rank infeasible designs by these amounts, so they must be smooth."""
+    genes = np.array(paper_design("semi-ellipsoid").genes)
+    amounts = []
+    for r_y1 in (0.28, 0.25, 0.2):                   # ever shorter than rod x3's offset
+        genes[2] = r_y1
+        amounts.append(Design(paper_target("semi-ellipsoid"), 5, genes).constraints()
+                       .total_amount)
+    assert 0 < amounts[0] < amounts[1] < amounts[2]
+    assert paper_design("semi-ellipsoid").constraints().total_amount == 0.0
 
 
 def test_gc7_on_node_positions():

@@ -1,5 +1,7 @@
 """Design runs: history file, same result for 1 and 2 workers, kill-and-resume, refinement, CLI."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -10,9 +12,9 @@ from gridshell.design import Design, paper_design
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessEvaluator, FitnessSettings
 from gridshell.optimize.ga import GASettings
-from gridshell.optimize.history import best_path
+from gridshell.optimize.history import best_path, read_history
 from gridshell.optimize.refine import RefineSettings, refine, shape_residual
-from gridshell.optimize.run import gene_bounds, run_design
+from gridshell.optimize.run import gene_bounds, rod_scaled_sigma0, run_design
 from gridshell.results import read_dataset
 from gridshell.simulate import SimulationSettings, simulate
 
@@ -134,6 +136,15 @@ def test_gene_bounds_follow_the_gene_name_prefix():
                                ConstraintSettings(radius_bounds=(0.2, 2.0)))
     np.testing.assert_array_equal(lower, [0.2, 0.0, 0.0])
     np.testing.assert_array_equal(upper, [2.0, np.pi / 2, np.pi / 2])
+
+
+def test_cmaes_step_shrinks_with_the_gap_between_rods(tmp_path):
+    assert rod_scaled_sigma0(0.08, 5) == pytest.approx(0.08)        # 10 rods: as given
+    assert rod_scaled_sigma0(0.08, 13) == pytest.approx(0.08 / 3)   # 26 rods: 6 gaps, not 2
+    out = run_design(paper_design("gaussian").target, 7, "cmaes", 0, out=tmp_path / "g.nc",
+                     cmaes_settings=CMA)
+    config = json.loads(read_history(out.history_path)[0])
+    assert config["optimizer_settings"]["sigma0"] == pytest.approx(0.05 * 2 / 3)
 
 
 def test_residual_length_does_not_depend_on_the_node_count():

@@ -1,5 +1,7 @@
 """Fig. 8 fitness: checks before and after the simulation, graded values, cache, workers."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -72,12 +74,32 @@ def test_a_valid_design_scores_eq22_of_its_simulation(counted):
     assert fitness[0] == expected
 
 
+def _shape(z_min: float, max_strain: float) -> SimpleNamespace:
+    """A converged, stable simulation outcome with the given lowest node and strain."""
+    return SimpleNamespace(converged=True, stability=SimpleNamespace(stable=True),
+                           gc7_ok=z_min >= 0, z_min=z_min, max_strain=max_strain,
+                           error=SimpleNamespace(equivalent_radius=0.5, fitness=0.01))
+
+
+def test_ground_and_strain_violations_share_one_graded_measure():
+    settings = FitnessSettings()                     # strain limit 1 %
+    below = evaluation.check_result(_shape(-0.005, 0.005), settings)
+    assert below.reason.startswith("GC7") and "strain" not in below.reason
+    assert below.graded == pytest.approx(10.0 + 1.0 / 2.0)   # 5 mm = 1 % of R_eq: m = 1
+    both = evaluation.check_result(_shape(-0.005, 0.02), settings)
+    assert "GC7" in both.reason and "strain 0.02" in both.reason
+    assert both.graded == pytest.approx(10.0 + 2.0 / 3.0)    # m = 1 + (2 - 1)
+    deeper = evaluation.check_result(_shape(-0.05, 0.005), settings)
+    assert below.graded < both.graded < deeper.graded < STAGE_PENALTY["stability"]
+    assert evaluation.check_result(_shape(0.0, 0.005), settings).reason == evaluation.OK
+
+
 def test_a_strain_above_the_limit_is_rejected_after_the_simulation():
     ev = evaluator(strain_limit=1e-6)
     fitness, reasons, ran = ev.evaluate(TABLE2.genes)
     assert fitness[0] == np.inf and ran == 1
     assert reasons[0].startswith("strain ") and "above the limit 1e-06" in reasons[0]
-    assert STAGE_PENALTY["strain"] < ev.graded_fitness(TABLE2.genes)[0] < STAGE_PENALTY["ground"]
+    assert STAGE_PENALTY["shape"] < ev.graded_fitness(TABLE2.genes)[0] < STAGE_PENALTY["shape"] + 1
 
 
 def test_identical_genes_are_simulated_once(counted):

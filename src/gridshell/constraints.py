@@ -49,10 +49,13 @@ class ConstraintSettings:
 
 @dataclass(frozen=True)
 class Violation:
-    """One violated constraint: its name (e.g. ``'GC4a'``) and what offended, in words."""
+    """One violated constraint: its name (e.g. ``'GC4a'``), what offended, in words, and by
+    how much (``amount`` >= 0, in the constraint's own unit: m for offsets, radii and
+    spacings, rad for angles), so that optimisers can rank infeasible designs smoothly."""
 
     constraint: str
     detail: str
+    amount: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -64,6 +67,11 @@ class ConstraintReport:
     @property
     def ok(self) -> bool:
         return not self.violations
+
+    @property
+    def total_amount(self) -> float:
+        """Sum of the violation amounts (m and rad added as numbers; 0 when feasible)."""
+        return float(sum(v.amount for v in self.violations))
 
     @property
     def names(self) -> list[str]:
@@ -82,7 +90,8 @@ def _gc1(q: QuarterGeometry, tol: float):
               ("GC1b", "theta_Fy1", q.theta_Fy[0], HALF_PI))
     for name, label, value, expected in checks:
         if abs(value - expected) > tol:
-            yield Violation(name, f"{label} = {value:.6g}, must be {expected:.6g}")
+            yield Violation(name, f"{label} = {value:.6g}, must be {expected:.6g}",
+                            abs(value - expected))
 
 
 def _gc2(q: QuarterGeometry, tol: float):
@@ -93,7 +102,8 @@ def _gc2(q: QuarterGeometry, tol: float):
             expected = i * spacing
             if abs(offsets[i] - expected) > tol * max(1.0, abs(expected)):
                 yield Violation(name, f"rod {fam}{i + 1} sits at {offsets[i]:.6g} m, equal "
-                                      f"spacing needs {expected:.6g} m")
+                                      f"spacing needs {expected:.6g} m",
+                                abs(offsets[i] - expected))
 
 
 def _gc3(q: QuarterGeometry, s: ConstraintSettings):
@@ -104,13 +114,15 @@ def _gc3(q: QuarterGeometry, s: ConstraintSettings):
         for i, r in enumerate(radii):
             if not (r_lo - tol <= r <= r_hi + tol):
                 yield Violation(f"GC3{suffix}", f"R_{fam}{i + 1} = {r:.6g} m outside "
-                                                f"[{r_lo:g}, {r_hi:g}]")
+                                                f"[{r_lo:g}, {r_hi:g}]",
+                                max(r_lo - r, r - r_hi))
         angle_suffix = "c" if fam == "x" else "d"
         for label, values in ((f"theta_{fam}", angles), (f"theta_F{fam}", finals)):
             for i, t in enumerate(values[1:], start=1):   # rod 1's angles are fixed by GC1
                 if not (t_lo - tol <= t <= t_hi + tol):
                     yield Violation(f"GC3{angle_suffix}", f"{label}{i + 1} = {t:.6g} rad "
-                                                          f"outside [{t_lo:g}, {t_hi:g}]")
+                                                          f"outside [{t_lo:g}, {t_hi:g}]",
+                                    max(t_lo - t, t - t_hi))
 
 
 def _gc4(q: QuarterGeometry, tol: float):
@@ -123,7 +135,7 @@ def _gc4(q: QuarterGeometry, tol: float):
             if off > limit + tol:
                 yield Violation(name, f"rod {fam}{i + 1} at offset {off:.6g} m misses rod "
                                       f"{'y1' if fam == 'x' else 'x1'} (half length "
-                                      f"{other} = {limit:.6g} m)")
+                                      f"{other} = {limit:.6g} m)", off - limit)
 
 
 def _gc5(q: QuarterGeometry, s: ConstraintSettings):
@@ -135,7 +147,8 @@ def _gc5(q: QuarterGeometry, s: ConstraintSettings):
         for i, j in combinations(range(len(values)), 2):
             if abs(values[i] - values[j]) < gap - s.tolerance:
                 yield Violation(name, f"|{label}{i + 1} - {label}{j + 1}| = "
-                                      f"{abs(values[i] - values[j]):.4g} rad < {gap:g}")
+                                      f"{abs(values[i] - values[j]):.4g} rad < {gap:g}",
+                                gap - abs(values[i] - values[j]))
 
 
 def _gc6(q: QuarterGeometry, tol: float):
@@ -149,7 +162,8 @@ def _gc6(q: QuarterGeometry, tol: float):
         if final[i] > final[j] + tol:
             yield Violation("GC6", f"rod {labels[i]} (theta {theta[i]:.4g}) precedes "
                                    f"{labels[j]} (theta {theta[j]:.4g}) in the footprint but "
-                                   f"its final angle {final[i]:.4g} > {final[j]:.4g}")
+                                   f"its final angle {final[i]:.4g} > {final[j]:.4g}",
+                            final[i] - final[j])
 
 
 def check_constraints(quarter: QuarterGeometry,

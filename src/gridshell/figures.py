@@ -231,28 +231,37 @@ def rod_study(datasets: Sequence[xr.Dataset], outs, reported: dict | None = None
     return _save(fig, outs)
 
 
-def optimizer_comparison(histories: Sequence[xr.Dataset], outs) -> list[Path]:
-    """Best fitness so far against forward simulations, one panel per target and rod count,
-    one line per optimizer and seed."""
+def optimizer_comparison(histories: Sequence[xr.Dataset], outs,
+                         wall_time: bool = False) -> list[Path]:
+    """Best fitness so far against forward simulations (and, with ``wall_time``, a second row
+    against elapsed seconds), one column per target and rod count, one line per history
+    (labelled by its ``label`` attribute, else optimizer and seed). A star marks the final
+    (refined) design."""
     groups: dict[tuple, list] = {}
     for h in histories:
         groups.setdefault((h.attrs["target_name"], int(h.attrs["rods"])), []).append(h)
     keys = sorted(groups)
-    cols = min(len(keys), 3)
-    rows = -(-len(keys) // cols)
+    axes_x = [("n_simulations", "forward simulations")] + (
+        [("wall_time", "wall time [s]")] if wall_time else [])
+    cols = len(keys) if wall_time else min(len(keys), 3)
+    rows = len(axes_x) if wall_time else -(-len(keys) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
-    for ax, key in zip(axes.flat, keys):
+    panels = ([(axes[r, c], key, axes_x[r]) for r in range(rows) for c, key in enumerate(keys)]
+              if wall_time else [(ax, key, axes_x[0]) for ax, key in zip(axes.flat, keys)])
+    for ax, key, (variable, xlabel) in panels:
         for h in groups[key]:
             best = h.best_fitness_so_far.values
-            line = ax.step(h.n_simulations.values, np.where(np.isfinite(best), best, np.nan),
-                           where="post", label=f"{h.attrs['optimizer']} seed {int(h.attrs['seed'])}")
+            label = h.attrs.get("label", f"{h.attrs['optimizer']} seed {int(h.attrs['seed'])}")
+            x = h[variable].values
+            line = ax.step(x, np.where(np.isfinite(best), best, np.nan), where="post",
+                           label=label)
             if "final_fitness" in h and np.isfinite(float(h.final_fitness)):
-                ax.plot(int(h.total_simulations), float(h.final_fitness), "*", ms=9,
-                        color=line[0].get_color())
-        ax.set(xlabel="forward simulations", ylabel="best fitness", yscale="log",
-               title=f"{key[0]}, {key[1]} rods")
+                end = int(h.total_simulations) if variable == "n_simulations" else x[-1]
+                ax.plot(end, float(h.final_fitness), "*", ms=9, color=line[0].get_color())
+        ax.set(xlabel=xlabel, ylabel="best fitness", xscale="log" if wall_time else "linear",
+               yscale="log", title=f"{key[0]}, {key[1]} rods")
         ax.legend(fontsize=7)
-    for ax in list(axes.flat)[len(keys):]:
+    for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
     fig.tight_layout()
     return _save(fig, outs)

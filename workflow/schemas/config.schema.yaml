@@ -148,7 +148,7 @@ properties:
         additionalProperties: false
         default: {}
         properties:
-          sigma0: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.08, description: "initial step in scaled genes (see gridshell.optimize.run.DESIGN_SIGMA0)"}
+          sigma0: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.08, description: "initial step in scaled genes for 10 rods; scaled by 2/(h-1) for more rods (gridshell.optimize.run.rod_scaled_sigma0)"}
           population_size: {type: [integer, "null"], minimum: 2, default: null, description: "first run's population (null: 4 + 3 ln d)"}
           max_evaluations: {type: integer, minimum: 1, default: 5000, description: "fitness evaluations over all restarts"}
           restarts: {type: integer, minimum: 0, default: 2}
@@ -181,3 +181,13 @@ properties:
         items: {type: number, minimum: 0}
         default: [0.0, 0.1, 0.2, 1.0]
       eigenvalue: {type: boolean, default: true, description: "compute the smallest Hessian eigenvalue (N/m)"}
+  studies:
+    description: >
+      Solver studies drawn beside the designs: "full" the whole study, "quick" its small
+      subset (seconds), "none" skip it.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      solvers: {type: string, enum: [full, quick, none], default: full, description: "Fig. 9: joint methods, spring stiffness and time step on the paper's scene (gridshell study solvers)"}
+      accuracy: {type: string, enum: [full, quick, none], default: full, description: "speed against error of the forward solve on the Table 2 designs, Pareto fronts (gridshell study accuracy)"}

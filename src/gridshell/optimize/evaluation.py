@@ -11,8 +11,8 @@ Checks, in order; the first one that fails gives ``+inf`` and its reason:
    ``ArithmeticError`` from building the rod network or solving -> ``"simulation failed:
    ..."``) and converged;
 5. its equilibrium is stable (when ``require_stable``);
-6. GC7, no node below the ground;
-7. the largest axial strain is at most ``strain_limit``.
+6. GC7, no node below the ground, and the largest axial strain at most ``strain_limit``
+   (both are checked; the reason names each one violated).
 
 A design passing all of them scores eq. (22) (``SimulationResult.error.fitness``, R_eq text
 reading) and the reason ``"ok"``.
@@ -20,9 +20,15 @@ reading) and the reason ``"ok"``.
 **Graded values.** Optimisers that must rank infeasible designs (CMA-ES, methods that need
 finite values) can use :meth:`FitnessEvaluator.graded_fitness`: feasible designs keep eq. (22);
 an infeasible one scores ``STAGE_PENALTY[stage] + m / (1 + m)``, where the stage is the check
-that failed and ``m >= 0`` measures how badly: the number of GC1-GC6 violations, the
-reachability excess ``worst_ratio - 1``, the ground depth ``-z_min / R_eq`` or the strain excess
-``max_strain / strain_limit - 1`` (0 for the other stages). Each stage thus occupies its own
+that failed and ``m >= 0`` measures how badly: the summed GC1-GC6 violation amounts
+(:attr:`gridshell.constraints.ConstraintReport.total_amount`, m and rad), the
+reachability excess ``worst_ratio - 1``, or, for a simulated shape that breaks GC7 or the strain
+limit (one stage, ``"shape"``), the strain excess ``max_strain / strain_limit - 1`` plus the
+ground depth in units of ``strain_limit * R_eq`` (``-z_min / (strain_limit R_eq)``: with the
+1 % limit a node 1 % of R_eq below the ground weighs as much as a strain at twice the limit);
+0 for the other stages. GC7 and strain share a stage because neither is nearer to a valid
+design than the other: with many rods the search crosses both (26-rod Gaussian: most samples
+near the initial chromosome sink 2-5 cm below the ground while it strains 2.5 %). Each stage thus occupies its own
 band ``[base, base + 1)``, designs further from a simulation rank lower, and every infeasible
 value (>= 10) ranks behind every feasible one as long as eq. (22) stays below 10 (it is below 1
 for the paper's targets).
@@ -55,8 +61,7 @@ OK = "ok"
 
 #: Base of the graded penalty of each failed check (see the module docstring).
 STAGE_PENALTY = {
-    "strain": 10.0,
-    "ground": 11.0,
+    "shape": 10.0,
     "stability": 12.0,
     "convergence": 13.0,
     "reachability": 20.0,
@@ -116,7 +121,7 @@ def check_design(design: Design, settings: FitnessSettings) -> Evaluation | None
     if not report.ok:
         first, more = report.violations[0], len(report.violations) - 1
         reason = f"{first.constraint}: {first.detail}" + (f" (+{more} more)" if more else "")
-        return _reject("constraints", reason, len(report.violations))
+        return _reject("constraints", reason, report.total_amount)
     reach = design.reachability()
     if not reach.ok:
         return _reject("reachability", f"reachability: {reach.summary()}", reach.worst_ratio - 1)
@@ -130,14 +135,16 @@ def check_result(result: SimulationResult, settings: FitnessSettings) -> Evaluat
     if settings.require_stable and not result.stability.stable:
         return _reject("stability", f"unstable equilibrium: {result.stability.method}",
                        simulated=True)
+    reasons, measure = [], 0.0
     if not result.gc7_ok:
-        depth = -result.z_min / result.error.equivalent_radius
-        return _reject("ground", f"GC7: node below the ground, z_min = {result.z_min:.4g} m",
-                       depth, simulated=True)
+        reasons.append(f"GC7: node below the ground, z_min = {result.z_min:.4g} m")
+        measure += -result.z_min / (settings.strain_limit * result.error.equivalent_radius)
     if result.max_strain > settings.strain_limit:
-        return _reject("strain", f"strain {result.max_strain:.4g} above the limit "
-                                 f"{settings.strain_limit:g}",
-                       result.max_strain / settings.strain_limit - 1.0, simulated=True)
+        reasons.append(f"strain {result.max_strain:.4g} above the limit "
+                       f"{settings.strain_limit:g}")
+        measure += result.max_strain / settings.strain_limit - 1.0
+    if reasons:
+        return _reject("shape", "; ".join(reasons), measure, simulated=True)
     fitness = float(result.error.fitness)
     return Evaluation(fitness, OK, fitness, True)
 

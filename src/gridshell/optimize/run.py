@@ -20,14 +20,14 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from gridshell.constraints import ConstraintSettings
 from gridshell.design import Design
-from gridshell.genes import check_rods_per_direction, gene_names
+from gridshell.genes import check_rods_per_direction, gene_names, half_count
 from gridshell.initial_guess import initial_genes
 from gridshell.optimize.cmaes import CMAES, CMAESSettings
 from gridshell.optimize.evaluation import FitnessEvaluator, FitnessSettings
@@ -130,19 +130,35 @@ def config_differences(stored: str, current: str) -> list[str]:
             for key in sorted(set(a) | set(b)) if a.get(key) != b.get(key)]
 
 
-#: CMA-ES step for gridshell genes, in scaled units: the radius bounds are wide (0.1-3 m) next to
-#: the radii that matter (0.4-0.8 m), so the generic 0.25 throws most samples out of GC3-GC6.
-#: Measured on the hemisphere (10 rods, 300 evaluations, seed 0): best fitness 0.042 with 0.25,
-#: 0.017 with 0.08.
+#: CMA-ES step for gridshell genes with 10 rods, in scaled units: the radius bounds are wide
+#: (0.1-3 m) next to the radii that matter (0.4-0.8 m), so the generic 0.25 throws most samples
+#: out of GC3-GC6. Measured on the hemisphere (10 rods, 300 evaluations, seed 0): best fitness
+#: 0.042 with 0.25, 0.017 with 0.08.
 DESIGN_SIGMA0 = 0.08
 
 
-def _optimizer_settings(optimizer: str, ga_settings, cmaes_settings):
+def rod_scaled_sigma0(sigma0: float, n: int) -> float:
+    """CMA-ES step for ``n`` rods per direction from the step ``sigma0`` meant for 10 rods.
+
+    The rods of a quarter split the right angle into ``h - 1`` gaps (``h = (n + 1) / 2``); a
+    step that is a fair fraction of a gap with 10 rods (``h - 1 = 2``) reorders the rods (GC5,
+    GC6) or pushes the outer ones off the footprint (GC4) in almost every sample with 26 rods, so
+    the step shrinks with the gap: ``sigma0 * 2 / (h - 1)``. Measured on the Gaussian (seed 0,
+    2 edges per cell): with 0.08, no feasible sample in 300 evaluations for 26 rods; with the
+    scaled steps, feasible designs within 250 evaluations for 18 and 26 rods.
+    """
+    return float(sigma0) * 2.0 / (half_count(n) - 1)
+
+
+def _optimizer_settings(optimizer: str, n: int, ga_settings, cmaes_settings):
+    """The optimiser's settings; the CMA-ES step scaled to the rod count
+    (:func:`rod_scaled_sigma0`), so that the run records the step it used."""
     if optimizer not in OPTIMIZERS:
         raise ValueError(f"unknown optimizer {optimizer!r} (valid: {', '.join(OPTIMIZERS)})")
     if optimizer == "ga":
         return ga_settings or GASettings.default()
-    return cmaes_settings or CMAESSettings(sigma0=DESIGN_SIGMA0)
+    settings = cmaes_settings or CMAESSettings(sigma0=DESIGN_SIGMA0)
+    return replace(settings, sigma0=rod_scaled_sigma0(settings.sigma0, n))
 
 
 def _resume(out, overwrite: bool, config: str) -> tuple[list[GenerationRecord], bytes | None]:
@@ -238,7 +254,7 @@ def run_design(target, n: int, optimizer: str = "ga", seed: int = 0, workers: in
     designs (:mod:`gridshell.optimize.evaluation`) and the GA +inf, as in the paper.
     """
     n = check_rods_per_direction(n)
-    settings = _optimizer_settings(optimizer, ga_settings, cmaes_settings)
+    settings = _optimizer_settings(optimizer, n, ga_settings, cmaes_settings)
     fitness_settings = fitness_settings or FitnessSettings()
     names = gene_names(n, target.symmetric)
     lower, upper = gene_bounds(names, fitness_settings.constraints)

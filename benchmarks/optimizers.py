@@ -1,0 +1,77 @@
+"""Optimiser benchmark: best fitness against forward simulations and against wall time.
+
+For each target (10 rods, default fitness settings: 4 edges per cell, strain limit 1 %), one run
+each of the GA with the paper's settings (Table 1: 500 individuals, up to 150 generations), the
+GA with the engineering default (60 individuals), and CMA-ES (2,500 evaluations, step for 10
+rods) followed by the least-squares refinement (the star at the end of its curve). Histories go
+to ``--out`` and are resumed if the benchmark is interrupted and started again; the figure and
+a Markdown table of the final values are written beside them.
+
+    python benchmarks/optimizers.py [--targets hemisphere semi-ellipsoid] [--workers 2]
+                                    [--out results/benchmarks/optimizers]
+"""
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import pandas as pd  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from gridshell.figures import optimizer_comparison  # noqa: E402
+from gridshell.optimize.cmaes import CMAESSettings  # noqa: E402
+from gridshell.optimize.ga import GASettings  # noqa: E402
+from gridshell.optimize.run import DESIGN_SIGMA0, progress_line, run_design  # noqa: E402
+from gridshell.targets import paper_target  # noqa: E402
+
+#: label -> (file stem, optimizer, keyword arguments of run_design)
+RUNS = {
+    "CMA-ES (+ refine)": ("cmaes", "cmaes", {"refine": True, "cmaes_settings": CMAESSettings(
+        sigma0=DESIGN_SIGMA0, max_evaluations=2500, restarts=2)}),
+    "GA (default)": ("ga_default", "ga", {"ga_settings": GASettings.default()}),
+    "GA (paper)": ("ga_paper", "ga", {"ga_settings": GASettings.paper()}),
+}
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--targets", nargs="+", default=["hemisphere", "semi-ellipsoid"])
+    parser.add_argument("--runs", nargs="+", default=list(RUNS), choices=list(RUNS))
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=Path("results/benchmarks/optimizers"))
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    histories, rows = [], []
+    for name in args.targets:
+        for label in args.runs:
+            stem, optimizer, kwargs = RUNS[label]
+            path = args.out / f"{name}_{stem}.nc"
+            print(f"== {name}: {label} -> {path}", flush=True)
+            outcome = run_design(paper_target(name), 5, optimizer, args.seed, args.workers,
+                                 out=path, progress=lambda r: print(progress_line(r), flush=True),
+                                 **kwargs)
+            history = xr.load_dataset(path)
+            history.attrs["label"] = label
+            histories.append(history)
+            rows.append({"target": name, "optimizer": label,
+                         "optimizer best": outcome.optimizer_fitness,
+                         "final fitness": outcome.fitness, "reason": outcome.reason,
+                         "generations": outcome.generations,
+                         "simulations": outcome.n_simulations,
+                         "wall time [s]": round(outcome.wall_time, 1),
+                         "stop": outcome.stop_reason})
+    table = pd.DataFrame(rows)
+    (args.out / "optimizers.md").write_text(table.to_markdown(index=False) + "\n")
+    print(table.to_markdown(index=False))
+    for path in optimizer_comparison(histories, [args.out / "optimizers.png",
+                                                 args.out / "optimizers.pdf"], wall_time=True):
+        print("wrote", path)
+
+
+if __name__ == "__main__":
+    main()
