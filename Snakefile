@@ -20,9 +20,11 @@ include: "workflow/rules/design.smk"
 include: "workflow/rules/reference.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/tables.smk"
+include: "workflow/rules/studies.smk"
 
 
 rule all:
     input:
         all_outputs(),
+        study_outputs(),
     default_target: True

@@ -1,24 +1,35 @@
 # Default study: the paper's four targets with 10 rods and the Gaussian with 14-26 rods
 # (Figs. 10-15, Table 2), CMA-ES with least-squares refinement, and a small GA run on the
-# hemisphere for the optimizer comparison. Every key is explained in config/README.md.
+# hemisphere for the optimizer comparison, plus the solver studies (Fig. 9 and speed against
+# error). Every key is explained in config/README.md.
 targets:
   hemisphere:
     surface: {kind: hemisphere}
     rods: [10]
     optimizers: [cmaes, ga]
+    search:
+      cmaes: {max_evaluations: 2000}
   paraboloid:
     surface: {kind: paraboloid}
     rods: [10]
   gaussian:
     surface: {kind: gaussian}
     rods: [10, 14, 18, 22, 26]
-    search:
-      fitness: {nodes_per_cell: 2}     # 26 rods: 2.7 s per simulation instead of 34 s
+    search_by_rods:
+      - rods: [10]
+        search:
+          cmaes: {max_evaluations: 2000}
+      - rods: [14, 18, 22, 26]             # 2 edges per cell: 26 rods cost 0.3 s per simulation, not 0.7 s
+        search:
+          fitness: {nodes_per_cell: 2}
+      - rods: [22, 26]
+        search:
+          cmaes: {max_evaluations: 600}
   semi-ellipsoid:
     surface: {kind: semi-ellipsoid}
     rods: [10]
     search:
-      fitness: {nodes_per_cell: 2}
+      cmaes: {max_evaluations: 1500}
 
 run_targets: null          # null: every target above
 optimizers: [cmaes]
@@ -42,6 +53,6 @@ search:
 
 reference:
   solver: static
-  nodes_per_cell: 4
+  nodes_per_cell: 32       # the accuracy study's choice: <= 1 mm and <= 1 % fitness error
   snapshots: [0.0, 0.1, 0.2, 1.0]
   eigenvalue: true

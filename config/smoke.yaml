@@ -1,8 +1,9 @@
-# Reduced grid for CI (about a minute on two cores). Self-contained, so it gives the same study
+# Reduced grid for CI (a few minutes on two cores). Self-contained, so it gives the same study
 # whether or not it is merged over config/config.yaml:
 #   snakemake -c2 --configfile config/smoke.yaml
 # One paper target and one formula target, 10 rods, tiny budgets; both optimizers on the
-# hemisphere so that the optimizer comparison is drawn.
+# hemisphere so that the optimizer comparison is drawn; the quick variants of the two solver
+# studies.
 targets:
   hemisphere:
     surface: {kind: hemisphere}
@@ -15,9 +16,11 @@ targets:
     rods: [10]
 run_targets: [hemisphere, dome]
 search:
+  threads: 2      # two simulation workers, so CI runs the spawned-worker path
   ga: {population_size: 6, max_generations: 2, max_stall_generations: 2}
   cmaes: {max_evaluations: 10, restarts: 0}
   refinement: {max_evaluations: 1}
 reference:
   snapshots: [0.0, 0.2, 1.0]
   eigenvalue: false
+studies: {solvers: quick, accuracy: quick}

@@ -1,5 +1,6 @@
 """Command line: simulate one design, the Table 2 designs, and clean errors on bad input."""
 
+import json
 import subprocess
 import sys
 
@@ -73,3 +74,27 @@ def test_python_dash_m_runs_the_cli():
     assert done.returncode == 2
     assert done.stderr.strip() == ("gridshell simulate: error: unknown paper target 'torus' "
                                    "(valid: hemisphere, paraboloid, gaussian, semi-ellipsoid)")
+
+
+def test_simulate_with_imperfections_lists_the_equilibria(tmp_path, capsys):
+    out = tmp_path / "eq.nc"
+    assert cli.main(["simulate", "--target", "gaussian", "--nodes-per-cell", "2",
+                     "--imperfections", "2", "--seed", "0", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "stable equilibria found:" in text and "branch selected by: upward bias" in text
+    assert "default result: equilibrium #" in text and "reached by" in text
+    records = json.loads(read_dataset(out).attrs["equilibria"])
+    assert sum(r["default"] for r in records) == 1 and len(records) >= 2
+    assert len({round(r["energy"], 3) for r in records}) >= 2      # multistable, see suite
+
+
+@pytest.mark.parametrize("argv, named", [
+    (["--target", "hemisphere", "--seed", "3"], "--seed"),
+    (["--target", "hemisphere", "--imperfections", "-1"], "--imperfections"),
+    (["--paper-table2", "--imperfections", "2"], "--imperfections"),
+])
+def test_bad_imperfection_options_exit_2(argv, named, capsys):
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["simulate", *argv])
+    assert stop.value.code == 2
+    assert named in capsys.readouterr().err.splitlines()[-1]

@@ -79,3 +79,28 @@ def test_study_figures_and_tables(tmp_path, hemisphere, history):
     assert row["final fitness (search)"] == pytest.approx(0.09)
     tables.write_table(summary, tmp_path / "s.csv", tmp_path / "s.md")
     assert "hemisphere" in (tmp_path / "s.md").read_text()
+
+
+def test_summary_sets_the_goal_from_the_paper_and_its_own_design(hemisphere, history):
+    ours = hemisphere.assign_attrs(fitness_check="ok")
+    fitness, search = float(ours.fitness), float(history.final_fitness)     # 0.09 at search
+
+    def own(factor, check="ok"):
+        """The paper's design scoring ``factor`` times ours at both fidelities."""
+        return ours.assign(fitness=factor * fitness).assign_attrs(
+            fitness_check=check, search_fitness=factor * search, search_fitness_check=check)
+
+    row = tables.summary([history], [ours], [ours], [own(0.5)]).iloc[0]
+    assert row["goal (reference)"] == pytest.approx(min(0.068, fitness / 2))
+    assert row["goal (search)"] == pytest.approx(min(0.068, search / 2))
+    assert row["meets goal (reference)"] == row["meets goal (search)"] == "no"
+    row = tables.summary([history], [ours], [ours], [own(2.0)]).iloc[0]
+    assert fitness < 0.068 and row["meets goal (reference)"] == "yes"
+    assert row["goal (search)"] == 0.068 and row["meets goal (search)"] == "no"  # 0.09 > 0.068
+    invalid = own(0.5, "strain 0.37 above the limit 0.01")
+    row = tables.summary([history], [ours], [ours], [invalid]).iloc[0]
+    assert row["goal (reference)"] == 0.068
+    assert row["Table 2 design valid (reference)"].startswith("strain")
+    unstable = ours.assign_attrs(fitness_check="unstable equilibrium")
+    row = tables.summary([history], [unstable], [ours], [invalid]).iloc[0]
+    assert row["valid"] == "unstable equilibrium" and row["meets goal (reference)"] == "no"

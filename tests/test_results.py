@@ -139,3 +139,10 @@ def test_summary_names_the_key_figures(ds):
                  "wall time", "DOFs", "model: centreline"):
         assert word in text, word
     assert len(text.splitlines()) <= 24
+
+
+def test_dataset_records_what_selected_the_branch(ds, run):
+    result, _ = run
+    assert ds.attrs["selection"] == result.selection
+    assert ds.attrs["selection"].startswith("upward bias gravity 9.81 m/s^2")
+    assert f"branch selected by: {result.selection}" in result_summary(ds)

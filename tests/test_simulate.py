@@ -10,7 +10,8 @@ from scipy.spatial import cKDTree
 from gridshell.design import Design, paper_design
 from gridshell.initial_guess import initial_genes
 from gridshell.section import Section
-from gridshell.simulate import SimulationSettings, simulate
+from gridshell.simulate import Imperfection, SimulationSettings, simulate
+from gridshell.solvers.dynamic import DynamicSettings
 from gridshell.targets import paper_target, target_from_config
 
 
@@ -127,3 +128,37 @@ def test_warm_start_reaches_the_same_equilibrium_faster(hemisphere_static):
     assert warm.converged and cold.converged
     assert warm.iterations < cold.iterations / 3
     assert np.abs(warm.positions - cold.positions).max() <= 1e-6
+
+
+def test_result_says_what_selected_the_branch(hemisphere_static):
+    assert hemisphere_static.selection == ("upward bias gravity 9.81 m/s^2 "
+                                           "(static pre-load and lambda <= 0.3)")
+    genes = np.array(paper_design("hemisphere").genes)
+    genes[4] += 1e-3
+    warm = simulate(Design(paper_target("hemisphere"), 5, genes), warm_start=hemisphere_static)
+    assert warm.selection.startswith("warm start")
+    down = simulate(paper_design("hemisphere"), SimulationSettings(bias_gravity=-2.0,
+                                                                   nodes_per_cell=1))
+    assert down.selection.startswith("downward bias gravity 2 m/s^2") and down.z_min < 0
+    quick = DynamicSettings(total_time=0.02, actuation_time=0.02, relax_steps=1)
+    dynamic = simulate(paper_design("hemisphere"), SimulationSettings(
+        solver="dynamic", nodes_per_cell=1, dynamic=quick))
+    assert dynamic.selection == "upward bias gravity 9.81 m/s^2 (t <= 3 s)"
+
+
+def test_imperfection_is_seeded_smooth_and_validated():
+    rest = simulate(paper_design("hemisphere"), SimulationSettings(nodes_per_cell=1)) \
+        .network.rest_positions
+    a, b = Imperfection(load=1.0, seed=5).field(rest), Imperfection(load=1.0, seed=5).field(rest)
+    np.testing.assert_array_equal(a, b)
+    assert np.abs(a).max() == pytest.approx(1.0)
+    assert not np.allclose(a, Imperfection(load=1.0, seed=6).field(rest))
+    assert Imperfection().describe() == "no imperfection"
+    with pytest.raises(ValueError, match="finite"):
+        Imperfection(load=float("inf"))
+    settings = SimulationSettings(bias_gravity=0.0, nodes_per_cell=1)
+    runs = [simulate(paper_design("hemisphere"), settings,
+                     imperfection=Imperfection(shape=5e-3, seed=2)) for _ in range(2)]
+    np.testing.assert_array_equal(runs[0].positions, runs[1].positions)
+    assert "initial out-of-plane offset up to 5 mm (seed 2) (static: no pre-load, no bias)" \
+        in runs[0].selection

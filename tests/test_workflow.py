@@ -23,10 +23,11 @@ def test_lint_is_clean():
 
 
 def test_dry_run_of_the_default_config():
-    run = snakemake("-n", "-c2", "--directory", ROOT)
+    run = snakemake("-n", "-c2", "--forceall", "--directory", ROOT)
     assert run.returncode == 0, run.stderr
     for rule in ("initial_guess", "inverse_design", "reference_simulation", "design_figures",
-                 "rod_study_figure", "optimizer_figure", "tables"):
+                 "rod_study_figure", "optimizer_figure", "tables", "solver_study",
+                 "accuracy_study"):
         assert rule in run.stdout
 
 
@@ -55,6 +56,9 @@ def test_smoke_study_writes_every_figure_and_table(smoke):
     for name in ("table2", "summary"):
         assert (results / "tables" / f"{name}.md").read_text().count("|") > 10
     assert "dome" in (results / "tables" / "summary.csv").read_text()
+    for name in ("solvers", "accuracy"):
+        for ext in ("nc", "png", "pdf"):
+            assert (results / "studies" / name / f"{name}.{ext}").stat().st_size > 0
 
 
 def test_rerun_after_success_does_nothing(smoke):
@@ -91,8 +95,15 @@ def _bad_config(tmp_path, change) -> subprocess.CompletedProcess:
      ["targets.dome.surface"]),
     (lambda c: c["targets"]["dome"]["search"].update(ga={"population": 3}), ["population"]),
     (lambda c: c.update(run_targets=["dom"]), ["run_targets", "dom"]),
+    (lambda c: c["targets"]["dome"].update(
+        search_by_rods=[{"rods": [14], "search": {"refine": False}}]),
+     ["targets.dome.search_by_rods[0].rods", "[14]"]),
+    (lambda c: c["targets"]["dome"].update(
+        search_by_rods=[{"rods": [10], "search": {"cmaes": {"max_evaluations": 0}}}]),
+     ["targets.dome.search_by_rods (10 rods).cmaes", "max_evaluations"]),
 ], ids=["unknown-key", "wrong-type", "even-rods-per-direction", "bad-formula",
-        "unknown-override-key", "unknown-target"])
+        "unknown-override-key", "unknown-target", "rods-override-for-unknown-rods",
+        "bad-rods-override"])
 def test_bad_config_fails_before_any_job(tmp_path, change, words):
     run = _bad_config(tmp_path, change)
     output = run.stdout + run.stderr

@@ -129,12 +129,29 @@ def cmd_simulate(args) -> int:
     """``gridshell simulate``: one design (or the four Table 2 designs)."""
     _check_simulate(args)
     settings = _settings(args)
+    if args.imperfections is not None and (args.paper_table2 or args.imperfections < 0):
+        raise ValueError("--imperfections: needs one design (not --paper-table2) and a count "
+                         f">= 0, got {args.imperfections}")
+    if args.seed is not None and args.imperfections is None:
+        raise ValueError("--seed needs --imperfections")
     if args.paper_table2:
         return _paper_table2(args, settings)
     design = _design(args)
-    ds = simulation_dataset(simulate(design, settings), design, settings)
+    search = None
+    if args.imperfections is None:
+        result = simulate(design, settings)
+    else:                    # the default run, then re-runs under other imperfections
+        from .equilibria import find_equilibria
+        search = find_equilibria(design, settings, args.imperfections, args.seed or 0)
+        result = search.default
+    ds = simulation_dataset(result, design, settings)
+    if search is not None:
+        from .results import to_json
+        ds.attrs["equilibria"] = to_json(search.records())
     written = write_dataset(ds, args.out) if args.out else None
     print(result_summary(ds))
+    if search is not None:
+        print(search.summary())
     if written:
         print(f"wrote {written}")
     return 0
@@ -166,6 +183,11 @@ def _add_simulate(subparsers) -> None:
                                        "in [0, 1]; dynamic: time in s) to record")
     p.add_argument("--eigenvalue", action="store_true",
                    help="also compute the smallest Hessian eigenvalue (N/m)")
+    p.add_argument("--imperfections", type=int, metavar="K",
+                   help="also re-run the buckling with the bias reversed and off and K seeded "
+                        "random imperfections; print the distinct stable equilibria")
+    p.add_argument("--seed", type=int, metavar="S",
+                   help="with --imperfections: seed of the random imperfections (default 0)")
     p.set_defaults(func=cmd_simulate)
 
 
@@ -262,7 +284,30 @@ def _study_solvers(args) -> int:
     return 0
 
 
-STUDIES = {"solvers": _study_solvers}
+def _study_accuracy(args) -> int:
+    """Speed against accuracy of one forward solve: run, write dataset, figures and tables."""
+    from .studies.accuracy import (AccuracyStudy, chosen_table, pareto_table,
+                                   run_accuracy_study, write_accuracy_study)
+
+    targets = tuple(args.targets) if args.targets else None
+    if args.quick:
+        study = AccuracyStudy.quick(targets or ("hemisphere",))
+    else:
+        study = AccuracyStudy(targets=targets) if targets else AccuracyStudy()
+    ds = run_accuracy_study(study)
+    paths = write_accuracy_study(ds, args.out)
+    for table in (pareto_table(ds), chosen_table(ds)):
+        print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"), end="\n\n")
+    print(f"chosen default: {ds.attrs['chosen_default']}")
+    print(f"cost: time ~ free DOFs^{float(ds.exponent_time_vs_dofs):.2f}, "
+          f"~ rods^{float(ds.exponent_time_vs_rods):.2f}")
+    print(f"total wall time: {ds.attrs['total_wall_time_s']:.1f} s")
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
+STUDIES = {"solvers": _study_solvers, "accuracy": _study_accuracy}
 
 
 def cmd_study(args) -> int:
@@ -287,6 +332,19 @@ def _add_study(subparsers) -> None:
                    help="a small subset (one k_s, dt = 1e-2 s, coarse grid) for tests")
     s.add_argument("--workers", type=_positive_int, default=SolverStudy.workers,
                    help="parallel processes (default %(default)s)")
+    a = studies.add_parser("accuracy", help="speed against error of one forward solve",
+                           description="Sweep solver, model, joint, edges per cell, force "
+                                       "tolerance, continuation and time step on the Table 2 "
+                                       "designs; Pareto fronts of wall time against shape and "
+                                       "fitness error, the cheapest setting within the "
+                                       "thresholds, and the cost against the rod count.")
+    a.add_argument("--out", default="results/study_accuracy",
+                   help="folder for accuracy.nc, the figures and the tables "
+                        "(default %(default)s)")
+    a.add_argument("--quick", action="store_true",
+                   help="coarse sweeps on one target (default hemisphere) for tests")
+    a.add_argument("--targets", nargs="+", choices=PAPER_TARGETS, metavar="TARGET",
+                   help=f"targets to sweep (default: all of {', '.join(PAPER_TARGETS)})")
     p.set_defaults(func=cmd_study)
 
 

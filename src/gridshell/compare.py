@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .network import RodNetwork
+from .symmetry import symmetry_group
 
 
 def _rest_arclength(network: RodNetwork, nodes: np.ndarray) -> np.ndarray:
@@ -33,3 +34,17 @@ def node_distances(net_a: RodNetwork, pos_a: np.ndarray, net_b: RodNetwork,
         p_b = np.stack([np.interp(s_a, s_b, pos_b[nodes_b, k]) for k in range(3)], axis=1)
         out.append(np.linalg.norm(pos_a[nodes_a] - p_b, axis=1))
     return np.concatenate(out)
+
+
+def mirror_node_distances(net_a: RodNetwork, pos_a: np.ndarray, net_b: RodNetwork,
+                          pos_b: np.ndarray, group=None) -> np.ndarray:
+    """:func:`node_distances` (m) from shape a to the mirror image of shape b that is nearest
+    (smallest largest distance).
+
+    The mirrors are those of ``net_b`` (:func:`gridshell.symmetry.symmetry_group`, or ``group``
+    if given, to reuse it): a symmetric grid may buckle into any of several equivalent twins, and
+    they count as the same shape.
+    """
+    group = symmetry_group(net_b) if group is None else group
+    return min((node_distances(net_a, pos_a, net_b, pos_b[perm] @ g) for g, perm in group),
+               key=lambda d: float(d.max(initial=0.0)))

@@ -213,6 +213,7 @@ def _attrs(result, design, settings, reachability) -> dict:
         "joint": result.joint,
         "solver": settings.solver,
         "reason": result.reason,
+        "selection": result.selection or "not recorded",
         "stability_method": result.stability.method,
         "merged_ends": to_json(list(result.network.merged_ends)),
         "constraint_report": design.constraints().summary(),
@@ -289,6 +290,7 @@ def result_summary(ds: xr.Dataset) -> str:
         f"max |axial strain|: {float(ds.max_abs_strain):.3g}",
         f"min z: {float(ds.z_min):.4g} m (GC7 {'ok' if int(ds.gc7_ok) else 'violated'})",
         f"stable: {stability}",
+        f"branch selected by: {a.get('selection', 'not recorded')}",
         f"reachability: {a['reachability']}",
         f"constraints: {a['constraint_report']}",
         f"wall time: {float(ds.wall_time):.3g} s; DOFs: {int(ds.n_dofs)} "

@@ -5,7 +5,8 @@ method, or as spring-joined node pairs, see ``SimulationSettings.joint``), picks
 (centreline when the scene allows, see :mod:`gridshell.model`), runs the chosen solver and
 measures the result: strains, energy split, fitness (eq. 22 and node-to-surface distances),
 GC7 and a stability certificate of the final equilibrium. A failed solve is a clean result with
-``converged = False`` and its reason; positions are never NaN.
+``converged = False`` and its reason; positions are never NaN. ``result.selection`` says what
+picked the buckling branch (bias, an optional seeded :class:`Imperfection`, a saddle left).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from .model import CentrelineModel, SpringJoints
 from .network import RodNetwork, gridshell_network
 from .section import Section
 from .solvers.dynamic import DynamicSettings, solve_dynamic
-from .solvers.linalg import negative_curvature_direction
+from .solvers.linalg import negative_curvature_direction, single_threaded_blas
 from .solvers.newton import NewtonSettings
 from .solvers.static import StaticSettings, solve_from_nearby, solve_static
 from .dofmap import DofMap
@@ -104,6 +105,50 @@ class SimulationSettings:
         return asdict(self)
 
 
+@dataclass(frozen=True)
+class Imperfection:
+    """A seeded imperfection that selects the buckling branch (used to look for other
+    equilibria, :mod:`gridshell.equilibria`); both fields are out of plane (z).
+
+    ``load`` (m/s²): largest acceleration of a smooth random body force rho A a(x, y) per unit
+    length, added to the bias (static: pre-load and lambda <= bias_fraction; dynamic:
+    t <= bias_time). ``shape`` (m): largest offset of a smooth random initial perturbation of
+    the free nodes. The static pre-load at lambda = 0 would undo it, so with ``shape`` the static
+    solver skips pre-load and bias (bias_gravity and ``load`` must then be 0). The field is a
+    random combination of Chebyshev products T_i(x/L) T_j(y/L), i, j < ``modes``, scaled to a
+    largest value of 1 over the nodes (L the largest rest coordinate).
+    """
+
+    load: float = 0.0
+    shape: float = 0.0
+    seed: int = 0
+    modes: int = 3
+
+    def __post_init__(self):
+        for name in ("load", "shape"):
+            if not np.isfinite(getattr(self, name)):
+                raise ValueError(f"imperfection {name} must be finite, got {getattr(self, name)!r}")
+        if self.modes < 1:
+            raise ValueError(f"imperfection modes must be >= 1, got {self.modes!r}")
+
+    def field(self, rest: np.ndarray) -> np.ndarray:
+        """Smooth random field at rest positions (N, 3), largest |value| 1 (seeded)."""
+        rng = np.random.default_rng(self.seed)
+        coef = rng.standard_normal((self.modes, self.modes))
+        scale = max(float(np.abs(rest[:, :2]).max()), 1e-12)
+        values = np.polynomial.chebyshev.chebval2d(rest[:, 0] / scale, rest[:, 1] / scale, coef)
+        return values / max(float(np.abs(values).max()), 1e-300)
+
+    def describe(self) -> str:
+        parts = []
+        if self.load:
+            parts.append(f"smooth random out-of-plane load up to {self.load:g} m/s^2")
+        if self.shape:
+            parts.append(f"smooth random initial out-of-plane offset up to "
+                         f"{1e3 * self.shape:g} mm")
+        return " + ".join(parts) + f" (seed {self.seed})" if parts else "no imperfection"
+
+
 @dataclass
 class SimulationResult:
     """Outcome of one forward simulation (SI units)."""
@@ -131,6 +176,7 @@ class SimulationResult:
     snapshots: list = field(default_factory=list)
     joint: str = "shared"
     joint_gap: float = 0.0          # largest distance between spring-joined nodes, m
+    selection: str = ""             # what selected the buckling branch, in words
 
     @property
     def max_strain(self) -> float:
@@ -174,14 +220,17 @@ def force_tolerance(network: RodNetwork, section: Section, rtol: float) -> float
     return rtol * min(section.EI) / mean_length ** 2
 
 
+@single_threaded_blas
 def simulate_network(network: RodNetwork, settings: SimulationSettings, target=None,
-                     warm_start: SimulationResult | None = None):
+                     warm_start: SimulationResult | None = None,
+                     imperfection: Imperfection | None = None):
     """Buckle a rod network; ``target`` (optional) scores the shape.
 
     ``warm_start``: the result of a nearby design with the same network topology (same node
     and edge count). The static solver then re-equilibrates from its shape in one Newton solve,
     which keeps the new design on the same buckling branch (used by finite-difference
     sensitivities); if topologies differ or that solve fails, the full protocol runs.
+    ``imperfection``: an extra seeded load or initial shape (see :class:`Imperfection`).
     """
     start = time.perf_counter()
     name, why = choose_model(settings.model, settings.section)
@@ -196,28 +245,39 @@ def simulate_network(network: RodNetwork, settings: SimulationSettings, target=N
     q0 = model.with_prescribed(np.concatenate([network.rest_positions.ravel(),
                                                np.zeros(model.n_dofs - 3 * network.n_nodes)]),
                                0.0)
-    reduction = _reduce_by_symmetry(model, network, settings)
+    static_settings = settings.static
+    if imperfection is not None:
+        bias, q0, static_settings = _imperfect(model, network, settings, imperfection, bias, q0)
+    selection = _selection(settings, imperfection, static_settings)
+    broken = imperfection is not None and bool(imperfection.load or imperfection.shape)
+    reduction = _reduce_by_symmetry(model, network, settings, broken)
     outcome = None
     if warm_start is not None and settings.solver == "static" \
             and _same_topology(warm_start.network, network):
         q_warm = q0.copy()
         q_warm[:3 * network.n_nodes] = warm_start.positions.ravel()
         outcome = solve_from_nearby(model, q_warm, newton)
+        selection = "warm start from a nearby design's equilibrium (keeps its branch)"
         if not outcome.converged:                       # fall back to the full protocol
             model, outcome = build_model(name, network, settings.section, implicit), None
-            reduction = _reduce_by_symmetry(model, network, settings)
+            reduction = _reduce_by_symmetry(model, network, settings, broken)
+            selection = _selection(settings, imperfection, static_settings)
     if outcome is None:
         solver = solve_static if settings.solver == "static" else solve_dynamic
         if settings.joint == "spring-explicit":
             solver = partial(solve_dynamic, explicit=joints)
-        solver_settings = settings.static if settings.solver == "static" else settings.dynamic
+        solver_settings = static_settings if settings.solver == "static" else settings.dynamic
         outcome = solver(model, q0, bias, solver_settings, newton, settings.snapshots)
     q = outcome.q
     stability = certify(_system_hessian(model, joints, q), settings.smallest_eigenvalue)
     if settings.solver == "static" and outcome.converged and not stability.stable:
         outcome, stability, note = _leave_unstable(model, outcome, stability, settings, newton)
         reduction += note
+        if note.endswith("left it"):
+            selection += "; then left an unstable equilibrium along negative curvature (1 mm kick)"
         q = outcome.q
+    if outcome.converged and not stability.stable:
+        selection += "; ended on an unstable equilibrium"
     positions = model.positions(q).copy()
     gc7_ok, z_min = check_gc7(positions)
     error = shape_error(positions, target) if target is not None else None
@@ -229,7 +289,8 @@ def simulate_network(network: RodNetwork, settings: SimulationSettings, target=N
         error=error, wall_time=time.perf_counter() - start, n_dofs=model.n_dofs,
         n_free=len(model.free), force_tol=newton.force_tol, symmetry=reduction,
         snapshots=outcome.snapshots, joint=settings.joint,
-        joint_gap=float(joints.gaps(q).max(initial=0.0)) if joints is not None else 0.0)
+        joint_gap=float(joints.gaps(q).max(initial=0.0)) if joints is not None else 0.0,
+        selection=selection)
 
 
 def _system_hessian(model, joints: SpringJoints | None, q: np.ndarray):
@@ -250,19 +311,68 @@ def _energies(model, joints: SpringJoints | None, q: np.ndarray) -> dict[str, fl
 
 
 def simulate(design, settings: SimulationSettings | None = None,
-             warm_start: SimulationResult | None = None) -> SimulationResult:
+             warm_start: SimulationResult | None = None,
+             imperfection: Imperfection | None = None) -> SimulationResult:
     """Forward simulation of a :class:`~gridshell.design.Design` (see
-    :func:`simulate_network` for ``warm_start``)."""
+    :func:`simulate_network` for ``warm_start`` and ``imperfection``)."""
     settings = settings or SimulationSettings()
     network = gridshell_network(design.layout, settings.nodes_per_cell,
                                 settings.min_end_fraction, settings.network_joint)
-    return simulate_network(network, settings, design.target, warm_start)
+    return simulate_network(network, settings, design.target, warm_start, imperfection)
 
 
-def _reduce_by_symmetry(model, network: RodNetwork, settings: SimulationSettings) -> str:
-    """Solve on mirror-image representatives when allowed; returns what was done, in words."""
+def _imperfect(model, network: RodNetwork, settings: SimulationSettings,
+               imperfection: Imperfection, bias: np.ndarray, q0: np.ndarray):
+    """Bias force, start DOFs and static settings with ``imperfection`` applied."""
+    static = settings.static
+    rest = network.rest_positions
+    shape = imperfection.field(rest)
+    if imperfection.load:
+        sec = settings.section
+        bias = bias.copy()
+        bias[2:3 * network.n_nodes:3] += (sec.density * sec.area * imperfection.load
+                                          * network.node_lengths() * shape)
+    if imperfection.shape:
+        if settings.solver == "static":
+            if settings.bias_gravity or imperfection.load:
+                raise ValueError("a shape imperfection with the static solver replaces the "
+                                 "pre-load: it needs bias_gravity = 0 and load = 0")
+            static = replace(static, bias_fraction=0.0)
+        q0 = q0.copy()
+        free = network.free_nodes
+        q0[3 * free + 2] += imperfection.shape * shape[free]
+    return bias, q0, static
+
+
+def _selection(settings: SimulationSettings, imperfection: Imperfection | None,
+               static: StaticSettings) -> str:
+    """What selects the buckling branch, in words (recorded in the result)."""
+    g = settings.bias_gravity
+    if settings.solver == "static":
+        when = f"static pre-load and lambda <= {static.bias_fraction:g}"
+    else:
+        when = f"t <= {settings.dynamic.bias_time:g} s"
+    parts = [f"{'upward' if g > 0 else 'downward'} bias gravity {abs(g):g} m/s^2 ({when})"] \
+        if g else []
+    if imperfection is not None and imperfection.shape and settings.solver == "static":
+        parts.append(imperfection.describe() + " (static: no pre-load, no bias)")
+    elif imperfection is not None and imperfection.load:
+        parts.append(imperfection.describe() + f" ({when})")
+    elif imperfection is not None and imperfection.shape:
+        parts.append(imperfection.describe())
+    if not parts:
+        return "no bias, no imperfection: round-off and the solver path pick the branch"
+    return " + ".join(parts)
+
+
+def _reduce_by_symmetry(model, network: RodNetwork, settings: SimulationSettings,
+                       broken: bool = False) -> str:
+    """Solve on mirror-image representatives when allowed (not when an imperfection has
+    ``broken`` the symmetry); returns what was done, in words."""
     if settings.symmetry == "none" or settings.solver != "static" or model.name != "centreline":
         return "none"
+    if broken:
+        return "none (an imperfection breaks the mirror symmetry)"
     if settings.joint != "shared":      # mirrors are found by rest position: pairs coincide
         return "none (spring joints: coincident node pairs)"
     group = symmetry_group(network)

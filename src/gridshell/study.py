@@ -14,25 +14,25 @@ import copy
 import hashlib
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from gridshell.constraints import ConstraintSettings
-from gridshell.design import Design
+from gridshell.design import Design, paper_design
 from gridshell.genes import rods_per_direction
 from gridshell.initial_guess import initial_genes
 from gridshell.optimize.cmaes import CMAESSettings
-from gridshell.optimize.evaluation import FitnessSettings
+from gridshell.optimize.evaluation import FitnessSettings, check_design, check_result
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import best_path
 from gridshell.optimize.refine import RefineSettings
 from gridshell.optimize.run import OPTIMIZERS, DesignOutcome, run_design
 from gridshell.results import simulation_dataset, to_json
 from gridshell.simulate import SimulationSettings, simulate
-from gridshell.targets import Target, target_from_config
+from gridshell.targets import PAPER_TARGETS, Target, paper_target, target_from_config
 
 
 class ConfigError(ValueError):
@@ -75,9 +75,16 @@ def target(config: Mapping, name: str) -> Target:
     return target_from_config(name, config["targets"][name]["surface"])
 
 
-def search(config: Mapping, name: str) -> dict:
-    """Search settings of target ``name``: ``config["search"]`` with the target's overrides."""
-    return deep_merge(config["search"], config["targets"][name].get("search", {}))
+def search(config: Mapping, name: str, rods: int) -> dict:
+    """Search settings of target ``name`` with ``rods`` rods: ``config["search"]``, then the
+    target's ``search`` overrides, then those of its ``search_by_rods`` entries listing
+    ``rods``."""
+    spec = config["targets"][name]
+    merged = deep_merge(config["search"], spec.get("search", {}))
+    for entry in spec.get("search_by_rods", []):
+        if rods in entry["rods"]:
+            merged = deep_merge(merged, entry["search"])
+    return merged
 
 
 def optimizers(config: Mapping, name: str) -> list[str]:
@@ -154,12 +161,20 @@ def check_config(config: Mapping) -> None:
             if opt not in OPTIMIZERS:
                 raise ConfigError(f"config key {key}.optimizers: unknown optimizer {opt!r} "
                                   f"(valid: {', '.join(OPTIMIZERS)})")
-        s = search(config, name)
-        where = f"{key}.search" if "search" in spec else "search"
-        _checked(f"{where}.fitness", lambda: fitness_settings(s))
-        _checked(f"{where}.ga", lambda: ga_settings(s))
-        _checked(f"{where}.cmaes", lambda: cmaes_settings(s))
-        _checked(f"{where}.refinement", lambda: refine_settings(s))
+        for i, entry in enumerate(spec.get("search_by_rods", [])):
+            stray = sorted(set(entry["rods"]) - set(spec["rods"]))
+            if stray:
+                raise ConfigError(f"config key {key}.search_by_rods[{i}].rods: {stray} are not "
+                                  f"among the target's rods {spec['rods']}")
+        for rods in spec["rods"]:
+            s = search(config, name, rods)
+            where = (f"{key}.search_by_rods" if "search_by_rods" in spec else
+                     f"{key}.search" if "search" in spec else "search")
+            where = f"{where} ({rods} rods)"
+            _checked(f"{where}.fitness", lambda: fitness_settings(s))
+            _checked(f"{where}.ga", lambda: ga_settings(s))
+            _checked(f"{where}.cmaes", lambda: cmaes_settings(s))
+            _checked(f"{where}.refinement", lambda: refine_settings(s))
     _checked("reference", lambda: reference_settings(config))
 
 
@@ -167,7 +182,7 @@ def run_params(config: Mapping, run: Run) -> str:
     """Canonical JSON of everything that determines ``run`` (a Snakemake param: a change
     re-runs only this run's chain)."""
     return to_json({"surface": config["targets"][run.target]["surface"],
-                    "search": {k: v for k, v in search(config, run.target).items()
+                    "search": {k: v for k, v in search(config, run.target, run.rods).items()
                                if k != "threads"}})
 
 
@@ -182,7 +197,7 @@ def design_run(config: Mapping, run: Run, history_out, partial_dir, workers: int
                progress=None) -> DesignOutcome:
     """Inverse design of ``run``: resumes its partial history if one exists, then moves the
     history and the final design's dataset to ``history_out`` and its ``best_path``."""
-    s = search(config, run.target)
+    s = search(config, run.target, run.rods)
     work = partial_history(partial_dir, run, run_params(config, run))
     work.parent.mkdir(parents=True, exist_ok=True)
     outcome = run_design(target(config, run.target), run.n, run.optimizer, seed=run.seed,
@@ -198,7 +213,7 @@ def design_run(config: Mapping, run: Run, history_out, partial_dir, workers: int
 def initial_dataset(config: Mapping, name: str, rods: int) -> xr.Dataset:
     """Simulation dataset of the area-based initial chromosome (eqs. 19-20) of target
     ``name`` with ``rods`` rods, at search fidelity."""
-    t, fitness = target(config, name), fitness_settings(search(config, name))
+    t, fitness = target(config, name), fitness_settings(search(config, name, rods))
     n = rods_per_direction(rods)
     design = Design(t, n, initial_genes(t, n, fitness.final_angle_reading),
                     fitness.final_angle_reading)
@@ -207,17 +222,57 @@ def initial_dataset(config: Mapping, name: str, rods: int) -> xr.Dataset:
     return ds
 
 
+def _verdict(design: Design, result, fitness: FitnessSettings) -> str:
+    """The search's Fig. 8 verdict on a simulated design: "ok" or the first failed check."""
+    rejected = check_design(design, fitness)
+    return (rejected or check_result(result, fitness)).reason
+
+
+def _checked_simulation(design: Design, config: Mapping, name: str) -> xr.Dataset:
+    """``design`` simulated at reference fidelity; attribute ``fitness_check`` holds the
+    verdict of the search's Fig. 8 checks at that fidelity."""
+    fitness = fitness_settings(search(config, name, 2 * design.n))
+    settings = reference_settings(config)
+    result = simulate(design, settings)
+    ds = simulation_dataset(result, design, settings)
+    ds.attrs["fitness_check"] = _verdict(design, result, replace(fitness, simulation=settings))
+    return ds
+
+
 def reference_dataset(config: Mapping, run: Run, history: xr.Dataset) -> xr.Dataset:
     """Re-simulation of the final design of ``history`` at reference fidelity
     (``config["reference"]``), with the run's identity in the attributes."""
-    fitness = fitness_settings(search(config, run.target))
-    settings = reference_settings(config)
+    fitness = fitness_settings(search(config, run.target, run.rods))
     design = Design(target(config, run.target), run.n, history.final_genes.values,
                     fitness.final_angle_reading)
-    ds = simulation_dataset(simulate(design, settings), design, settings)
+    ds = _checked_simulation(design, config, run.target)
     ds.attrs |= {"role": "final design at reference fidelity", "optimizer": run.optimizer,
                  "seed": np.int64(run.seed), "search_fitness": float(history.final_fitness),
                  "search_settings": run_params(config, run)}
+    return ds
+
+
+def table2_targets(config: Mapping) -> list[str]:
+    """Selected targets that are paper targets with the paper's parameters and a 10-rod run:
+    the paper's own Table 2 design is re-simulated beside ours."""
+    def is_paper(name: str) -> bool:
+        t = target(config, name)
+        return t.kind in PAPER_TARGETS and t.params == paper_target(t.kind).params
+    return [name for name in selected_targets(config)
+            if 10 in config["targets"][name]["rods"] and is_paper(name)]
+
+
+def table2_dataset(config: Mapping, name: str) -> xr.Dataset:
+    """The paper's Table 2 design of target ``name`` at reference fidelity, checked as ours;
+    attributes ``search_fitness`` and ``search_fitness_check`` give its eq. (22) fitness and
+    verdict at the search fidelity of the 10-rod run, where our optimiser competed with it."""
+    fitness = fitness_settings(search(config, name, 10))
+    design = paper_design(target(config, name).kind, fitness.final_angle_reading)
+    ds = _checked_simulation(design, config, name)
+    at_search = simulate(design, fitness.simulation)
+    ds.attrs |= {"role": "paper's Table 2 design at reference fidelity",
+                 "search_fitness": float(at_search.error.fitness),
+                 "search_fitness_check": _verdict(design, at_search, fitness)}
     return ds
 
 

@@ -4,7 +4,9 @@
   (the paper's Table 2; radii in m, angles in rad).
 - :func:`summary`: one row per target × rod count × optimizer × seed: fitness (eq. 22, both
   readings of R_eq) at search and reference fidelity, node-to-surface distances (mm), strain,
-  stability, simulations and wall time, next to the paper's reported fitness.
+  stability, simulations and wall time, next to the paper's reported fitness and, for the
+  10-rod paper targets, the paper's own Table 2 design re-simulated at the same settings and
+  whether ours meets the lower of the two.
 
 :func:`write_table` writes a table as CSV and Markdown.
 """
@@ -92,13 +94,43 @@ def summary_row(history: xr.Dataset, reference: xr.Dataset, initial: xr.Dataset)
     }
 
 
+def goal_columns(history: xr.Dataset, reference: xr.Dataset, table2: xr.Dataset | None) -> dict:
+    """Our design against the paper's Table 2 design, at search and at reference fidelity.
+
+    At each fidelity the goal is the lower of the paper's printed fitness and the eq. (22)
+    fitness of the paper's own design re-simulated at that fidelity, where that design passes
+    the search's checks; ours meets it when it is valid and at or below it. ``valid`` is the
+    verdict on our design at reference fidelity."""
+    printed = paper_fitness(reference)
+    columns = {"valid": reference.attrs.get("fitness_check", "")}
+    if table2 is None or printed == "":
+        return columns
+    fidelities = (("search", float(history.final_fitness), True,
+                   float(table2.attrs["search_fitness"]), table2.attrs["search_fitness_check"]),
+                  ("reference", float(reference.fitness), columns["valid"] == "ok",
+                   float(table2.fitness), table2.attrs.get("fitness_check", "")))
+    for fidelity, ours, ours_valid, own, own_check in fidelities:
+        goal = min(float(printed), own) if own_check == "ok" else float(printed)
+        columns |= {f"Table 2 design ({fidelity})": own,
+                    f"Table 2 design valid ({fidelity})": own_check,
+                    f"goal ({fidelity})": goal,
+                    f"meets goal ({fidelity})": "yes" if ours_valid and ours <= goal else "no"}
+    return columns
+
+
 def summary(histories: Sequence[xr.Dataset], references: Sequence[xr.Dataset],
-            initials: Sequence[xr.Dataset]) -> pd.DataFrame:
+            initials: Sequence[xr.Dataset],
+            table2: Sequence[xr.Dataset] = ()) -> pd.DataFrame:
     """Summary of every run; ``histories[i]`` and ``references[i]`` belong to one run, initial
-    guesses are matched by target and rod count."""
+    guesses are matched by target and rod count, the paper's Table 2 designs (``table2``,
+    re-simulated at reference fidelity) by target for the 10-rod runs."""
     start = {(ds.attrs["target_name"], rod_count(ds)): ds for ds in initials}
-    rows = [summary_row(h, r, start[(r.attrs["target_name"], rod_count(r))])
-            for h, r in zip(histories, references)]
+    own = {ds.attrs["target_name"]: ds for ds in table2}
+    rows = []
+    for h, r in zip(histories, references):
+        name = r.attrs["target_name"]
+        rows.append(summary_row(h, r, start[(name, rod_count(r))])
+                    | goal_columns(h, r, own.get(name) if rod_count(r) == 10 else None))
     return pd.DataFrame(rows)
 
 

@@ -40,13 +40,23 @@ def initial_params(wildcards):
     return study.to_json(
         {
             "surface": config["targets"][wildcards.target]["surface"],
-            "fitness": study.search(config, wildcards.target)["fitness"],
+            "fitness": study.search(config, wildcards.target, int(wildcards.rods))["fitness"],
+        }
+    )
+
+
+def table2_params(wildcards):
+    """What the re-simulation and checks of a Table 2 design depend on (10 rods)."""
+    return study.to_json(
+        {
+            "surface": config["targets"][wildcards.target]["surface"],
+            "fitness": study.search(config, wildcards.target, 10)["fitness"],
         }
     )
 
 
 def search_threads(wildcards):
-    return study.search(config, wildcards.target)["threads"]
+    return study.search(config, wildcards.target, int(wildcards.rods))["threads"]
 
 
 def stems():
@@ -87,4 +97,14 @@ def all_outputs():
         *studies,
         *expand(f"{RESULTS}/figures/optimizers.{{ext}}", ext=["png", "pdf"]),
         *expand(f"{RESULTS}/tables/{{name}}.{{fmt}}", name=["table2", "summary"], fmt=["csv", "md"]),
+    ]
+
+
+def study_outputs():
+    """Outputs of the studies switched on in ``config["studies"]``."""
+    return [
+        f"{RESULTS}/studies/{name}/{name}.{ext}"
+        for name, mode in config["studies"].items()
+        if mode != "none"
+        for ext in ("nc", "png", "pdf")
     ]

@@ -19,3 +19,24 @@ rule reference_simulation:
         "../envs/gridshell.yaml"
     script:
         "../scripts/reference_simulation.py"
+
+
+rule table2_reference:
+    """The paper's own Table 2 design of a paper target, at the same reference fidelity."""
+    output:
+        f"{RESULTS}/reference/table2_{{target}}.nc",
+    params:
+        checks=table2_params,
+        reference=study.to_json(config["reference"]),
+    log:
+        f"{RESULTS}/logs/reference/table2_{{target}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/reference/table2_{{target}}.tsv"
+    threads: 1
+    resources:
+        runtime=10,
+        mem_mb=2000,
+    conda:
+        "../envs/gridshell.yaml"
+    script:
+        "../scripts/table2_reference.py"

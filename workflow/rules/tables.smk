@@ -4,6 +4,9 @@ rule tables:
         histories=expand(f"{RESULTS}/design/{{stem}}.nc", stem=stems()),
         references=expand(f"{RESULTS}/reference/{{stem}}.nc", stem=stems()),
         initials=sorted({f"{RESULTS}/initial/{r.target}_{r.rods}.nc" for r in RUNS}),
+        table2=expand(
+            f"{RESULTS}/reference/table2_{{target}}.nc", target=study.table2_targets(config)
+        ),
     output:
         table2_csv=report(
             f"{RESULTS}/tables/table2.csv",

@@ -78,6 +78,22 @@ properties:
           items: {$ref: "#/definitions/rods"}
         optimizers: {$ref: "#/definitions/optimizers"}
         search: {$ref: "#/definitions/search_override"}
+        search_by_rods:
+          description: >
+            Changes to this target's search settings for some of its rod counts only, merged
+            after `search` (e.g. a cheaper fitness resolution for 22 and 26 rods).
+          type: array
+          items:
+            type: object
+            additionalProperties: false
+            required: [rods, search]
+            properties:
+              rods:
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items: {$ref: "#/definitions/rods"}
+              search: {$ref: "#/definitions/search_override"}
   run_targets:
     description: Names of the targets to run (null - every target of `targets`).
     type: [array, "null"]
@@ -174,7 +190,7 @@ properties:
     default: {}
     properties:
       solver: {type: string, enum: [static, dynamic], default: static}
-      nodes_per_cell: {type: integer, minimum: 1, default: 4, description: "rod edges per grid cell"}
+      nodes_per_cell: {type: integer, minimum: 1, default: 32, description: "rod edges per grid cell (32: the accuracy study's choice, <= 1 mm and <= 1 % fitness error)"}
       snapshots:
         description: "actuation parameters recorded for the buckling sequence (static: lambda in [0, 1]; dynamic: time in s)"
         type: array

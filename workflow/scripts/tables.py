@@ -8,6 +8,7 @@ with study.logged(snakemake.log[0]):
     references = [read_dataset(p) for p in inp.references]
     tables.write_table(tables.table2(references), out.table2_csv, out.table2_md, index=True)
     summary = tables.summary([read_dataset(p) for p in inp.histories], references,
-                             [read_dataset(p) for p in inp.initials])
+                             [read_dataset(p) for p in inp.initials],
+                             [read_dataset(p) for p in inp.table2])
     tables.write_table(summary, out.summary_csv, out.summary_md)
     print(summary.to_string())

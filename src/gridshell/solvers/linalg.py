@@ -13,8 +13,15 @@ import numpy as np
 from scipy.linalg import LinAlgError, cho_factor, cho_solve, eigh, lu_factor, lu_solve
 from scipy.sparse import identity, issparse
 from scipy.sparse.linalg import splu, spsolve_triangular
+from threadpoolctl import ThreadpoolController
 
 DENSE_LIMIT = 250
+
+#: Decorator running a function with single-threaded BLAS. Our systems are small (dense ones
+#: at most DENSE_LIMIT unknowns) and evaluations already run one per core, so BLAS threads
+#: only wait for busy cores: a 200-unknown dense Cholesky took 5.6 ms with OpenBLAS's two
+#: threads on a loaded 2-core machine and 0.28 ms with one.
+single_threaded_blas = ThreadpoolController().wrap(limits=1, user_api="blas")
 
 
 class _DenseCholesky:

@@ -46,7 +46,7 @@ from matplotlib.patches import Patch
 
 import gridshell
 
-from ..compare import node_distances
+from ..compare import mirror_node_distances
 from ..design import paper_reference
 from ..initial_guess import initial_quarter
 from ..layout import GridLayout, build_layout
@@ -55,7 +55,6 @@ from ..results import to_json, write_dataset
 from ..section import Section
 from ..simulate import JOINTS, SimulationResult, SimulationSettings, simulate_network
 from ..solvers.dynamic import DynamicSettings
-from ..symmetry import symmetry_group
 
 FOOTPRINT_RADIUS = 0.5      # m
 BOUNDARY_RADIUS = 0.4       # m
@@ -208,9 +207,8 @@ def _simulate_all(runs: list[Run], study: SolverStudy) -> list[Measured]:
 def shape_distance(network: RodNetwork, positions: np.ndarray,
                    reference: SimulationResult) -> float:
     """Largest node distance (m) from a shape to the reference or its nearest mirror image."""
-    net = reference.network
-    return min(float(node_distances(network, positions, net, reference.positions[perm] @ g).max())
-               for g, perm in symmetry_group(net))
+    return float(mirror_node_distances(network, positions, reference.network,
+                                       reference.positions).max())
 
 
 def classify(result: SimulationResult, reference: SimulationResult,

@@ -1,0 +1,53 @@
+"""Solver studies: Fig. 9 (joint methods) and the speed-against-error Pareto fronts."""
+
+
+rule solver_study:
+    """Fig. 9: explicit spring, implicit spring and shared node on the paper's scene."""
+    output:
+        dataset=f"{RESULTS}/studies/solvers/solvers.nc",
+        png=report(
+            f"{RESULTS}/studies/solvers/solvers.png",
+            caption="../report/solver_study.rst",
+            category="Studies",
+        ),
+        pdf=f"{RESULTS}/studies/solvers/solvers.pdf",
+    params:
+        mode=config["studies"]["solvers"],
+    log:
+        f"{RESULTS}/logs/studies/solvers.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/studies/solvers.tsv"
+    threads: 2
+    resources:
+        runtime=20,
+        mem_mb=2000,
+    conda:
+        "../envs/gridshell.yaml"
+    script:
+        "../scripts/solver_study.py"
+
+
+rule accuracy_study:
+    """Speed against error of one forward solve on the Table 2 designs: Pareto fronts."""
+    output:
+        dataset=f"{RESULTS}/studies/accuracy/accuracy.nc",
+        png=report(
+            f"{RESULTS}/studies/accuracy/accuracy.png",
+            caption="../report/accuracy_study.rst",
+            category="Studies",
+        ),
+        pdf=f"{RESULTS}/studies/accuracy/accuracy.pdf",
+    params:
+        mode=config["studies"]["accuracy"],
+    log:
+        f"{RESULTS}/logs/studies/accuracy.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/studies/accuracy.tsv"
+    threads: 1
+    resources:
+        runtime=20,
+        mem_mb=2000,
+    conda:
+        "../envs/gridshell.yaml"
+    script:
+        "../scripts/accuracy_study.py"
