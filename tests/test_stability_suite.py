@@ -225,6 +225,7 @@ def test_explicit_springs_blow_up_cleanly_at_stiff_k():
     result = simulate(paper_design("hemisphere"), SimulationSettings(
         solver="dynamic", joint="spring-explicit", spring_stiffness=100.0))
     assert not result.converged and "blow-up" in result.reason
+    assert not result.stability.stable and "did not converge" in result.stability.method
     assert np.abs(result.positions).max() < 10.0 * np.abs(result.network.rest_positions).max()
 
 

@@ -1,6 +1,13 @@
 """Config -> library settings for the pipeline (no Snakemake run)."""
 
+from pathlib import Path
+
+import yaml
+from snakemake.utils import validate
+
 from gridshell import study
+
+ROOT = Path(__file__).resolve().parents[1]
 
 CONFIG = {
     "targets": {"g": {"surface": {"kind": "gaussian"}, "rods": [10, 26],
@@ -24,3 +31,12 @@ def test_rod_count_overrides_merge_after_the_target_overrides():
 def test_table2_designs_only_for_paper_targets_with_the_paper_parameters():
     config = dict(CONFIG, run_targets=None)
     assert study.table2_targets(config) == ["g"]     # "h" changes r_F
+
+
+def test_default_config_lets_cmaes_rank_infeasible_designs():
+    """With the schema's defaults CMA-ES must get graded penalties: told +inf for every
+    infeasible design, it sees a flat generation and stops after two (the 22-rod Gaussian)."""
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    validate(config, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
+    for rods in config["targets"]["gaussian"]["rods"]:
+        assert study.fitness_settings(study.search(config, "gaussian", rods)).graded is None

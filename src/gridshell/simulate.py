@@ -28,7 +28,7 @@ from .solvers.linalg import negative_curvature_direction, single_threaded_blas
 from .solvers.newton import NewtonSettings
 from .solvers.static import StaticSettings, solve_from_nearby, solve_static
 from .dofmap import DofMap
-from .stability import StabilityCertificate, certify
+from .stability import NOT_AN_EQUILIBRIUM, StabilityCertificate, certify
 from .symmetry import symmetric_dofmap, symmetry_group
 
 SOLVERS = ("static", "dynamic")
@@ -269,7 +269,8 @@ def simulate_network(network: RodNetwork, settings: SimulationSettings, target=N
         solver_settings = static_settings if settings.solver == "static" else settings.dynamic
         outcome = solver(model, q0, bias, solver_settings, newton, settings.snapshots)
     q = outcome.q
-    stability = certify(_system_hessian(model, joints, q), settings.smallest_eigenvalue)
+    stability = (certify(_system_hessian(model, joints, q), settings.smallest_eigenvalue)
+                 if outcome.converged else NOT_AN_EQUILIBRIUM)
     if settings.solver == "static" and outcome.converged and not stability.stable:
         outcome, stability, note = _leave_unstable(model, outcome, stability, settings, newton)
         reduction += note

@@ -27,6 +27,11 @@ class StabilityCertificate:
     min_eigenvalue: float | None = None
 
 
+#: The certificate of a run that did not converge: its last state is no equilibrium, so it is
+#: never called stable.
+NOT_AN_EQUILIBRIUM = StabilityCertificate(False, "not certified: the solve did not converge")
+
+
 def _smallest_eigenvalue(hessian) -> float:
     n = hessian.shape[0]
     if n <= DENSE_LIMIT:

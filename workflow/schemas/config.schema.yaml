@@ -134,7 +134,7 @@ properties:
           strain_limit: {type: number, exclusiveMinimum: 0, default: 0.01, description: "largest admissible absolute axial strain (1 = 100 %)"}
           require_stable: {type: boolean, default: true, description: "reject unstable equilibria"}
           final_angle_reading: {type: string, enum: [polar, parametric], default: polar, description: "reading of the final angles on an elliptic boundary"}
-          graded: {type: boolean, default: false, description: "tell the optimizer graded finite penalties instead of +inf"}
+          graded: {type: ["boolean", "null"], default: null, description: "tell the optimizer graded finite penalties (true) or +inf (false) for infeasible designs; null: graded for CMA-ES, +inf for the GA as in the paper"}
           nodes_per_cell: {type: integer, minimum: 1, default: 4, description: "rod edges per grid cell during the search"}
           radius_bounds:
             description: "bounds of the radius genes R_* (m)"
