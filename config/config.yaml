@@ -12,6 +12,8 @@ targets:
   paraboloid:
     surface: {kind: paraboloid}
     rods: [10]
+    search:
+      cmaes: {max_evaluations: 1500}
   gaussian:
     surface: {kind: gaussian}
     rods: [10, 14, 18, 22, 26]
@@ -29,7 +31,7 @@ targets:
     surface: {kind: semi-ellipsoid}
     rods: [10]
     search:
-      cmaes: {max_evaluations: 1500}
+      cmaes: {max_evaluations: 2500}
 
 run_targets: null          # null: every target above
 optimizers: [cmaes]
