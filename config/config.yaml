@@ -24,9 +24,9 @@ targets:
       - rods: [14, 18, 22, 26]             # 2 edges per cell: 26 rods cost 0.3 s per simulation, not 0.7 s
         search:
           fitness: {nodes_per_cell: 2}
-      - rods: [22, 26]
+      - rods: [22, 26]                     # the first valid 26-rod design appears after ~1100
         search:
-          cmaes: {max_evaluations: 600}
+          cmaes: {max_evaluations: 1500}
   semi-ellipsoid:
     surface: {kind: semi-ellipsoid}
     rods: [10]
