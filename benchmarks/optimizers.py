@@ -8,7 +8,7 @@ to ``--out`` and are resumed if the benchmark is interrupted and started again; 
 a Markdown table of the final values are written beside them.
 
     python benchmarks/optimizers.py [--targets hemisphere semi-ellipsoid] [--workers 2]
-                                    [--out results/benchmarks/optimizers]
+                                    [--out results/benchmarks/optimizers] [--plot-only]
 """
 
 import os
@@ -44,8 +44,17 @@ def main(argv=None) -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("results/benchmarks/optimizers"))
+    parser.add_argument("--plot-only", action="store_true",
+                        help="draw the figure from the histories in --out, run nothing")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.plot_only:
+        paths = [args.out / f"{name}_{RUNS[label][0]}.nc" for name in args.targets
+                 for label in args.runs]
+        histories = [xr.load_dataset(p).assign_attrs(label=label)
+                     for p, label in zip(paths, args.runs * len(args.targets)) if p.exists()]
+        plot(histories, args.out)
+        return
     histories, rows = [], []
     for name in args.targets:
         for label in args.runs:
@@ -68,8 +77,13 @@ def main(argv=None) -> None:
     table = pd.DataFrame(rows)
     (args.out / "optimizers.md").write_text(table.to_markdown(index=False) + "\n")
     print(table.to_markdown(index=False))
-    for path in optimizer_comparison(histories, [args.out / "optimizers.png",
-                                                 args.out / "optimizers.pdf"], wall_time=True):
+    plot(histories, args.out)
+
+
+def plot(histories, out: Path) -> None:
+    """Best fitness against simulations and wall time, PNG and PDF in ``out``."""
+    for path in optimizer_comparison(histories, [out / "optimizers.png", out / "optimizers.pdf"],
+                                     wall_time=True):
         print("wrote", path)
 
 
