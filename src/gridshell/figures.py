@@ -10,6 +10,8 @@ Lengths are plotted in m.
 from __future__ import annotations
 
 import json
+import os
+import uuid
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -27,11 +29,19 @@ TARGET_COLOR = "tab:orange"
 ROD_COLOR = "tab:blue"
 
 
-def _save(fig, outs) -> list[Path]:
+def save_figure(fig, outs) -> list[Path]:
+    """Save ``fig`` to one path or several (the format from each suffix) and close it. Each
+    file is written under a temporary name in its folder and then renamed, so an interrupted
+    run never leaves a truncated figure."""
     paths = [Path(outs)] if isinstance(outs, (str, Path)) else [Path(p) for p in outs]
     for path in paths:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=DPI, bbox_inches="tight")
+        tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex}{path.suffix}")
+        try:
+            fig.savefig(tmp, dpi=DPI, bbox_inches="tight")
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
     plt.close(fig)
     return paths
 
@@ -116,7 +126,7 @@ def fitness_history(history: xr.Dataset, outs, initial: xr.Dataset | None = None
            yscale="log", title=f"{history.attrs['target_name']}, {int(history.attrs['rods'])}"
            f" rods, {history.attrs['optimizer']}")
     ax.legend(fontsize=7)
-    return _save(fig, outs)
+    return save_figure(fig, outs)
 
 
 def _draw_footprint(ax, ds: xr.Dataset, arrows: bool = True) -> None:
@@ -146,7 +156,7 @@ def footprint(ds: xr.Dataset, outs) -> list[Path]:
     _draw_footprint(ax, ds)
     ax.legend(fontsize=7, loc="upper right")
     ax.set_title(_title(ds))
-    return _save(fig, outs)
+    return save_figure(fig, outs)
 
 
 def shell(ds: xr.Dataset, outs) -> list[Path]:
@@ -156,7 +166,7 @@ def shell(ds: xr.Dataset, outs) -> list[Path]:
     _draw_shell(ax, ds, ds.positions.values, dataset_target(ds))
     ax.set_title(f"{_title(ds)}: fitness {float(ds.fitness):.3g}, mean distance "
                  f"{1e3 * float(ds.mean_distance):.1f} mm")
-    return _save(fig, outs)
+    return save_figure(fig, outs)
 
 
 def central_rod(ds: xr.Dataset, axis: int) -> np.ndarray | None:
@@ -190,7 +200,7 @@ def profiles(ds: xr.Dataset, outs) -> list[Path]:
         ax.set(xlabel=f"{name} (m)", ylabel="z (m)", aspect="equal",
                title=f"{_title(ds)}: plane {other} = 0")
         ax.legend(fontsize=7)
-    return _save(fig, outs)
+    return save_figure(fig, outs)
 
 
 def snapshots(ds: xr.Dataset, outs) -> list[Path]:
@@ -209,7 +219,7 @@ def snapshots(ds: xr.Dataset, outs) -> list[Path]:
         _draw_shell(ax, ds, p, None)
         ax.set_title(text, fontsize=9)
     fig.suptitle(f"{_title(ds)}: buckling sequence")
-    return _save(fig, outs)
+    return save_figure(fig, outs)
 
 
 def rod_study(datasets: Sequence[xr.Dataset], outs, reported: dict | None = None) -> list[Path]:
@@ -228,7 +238,7 @@ def rod_study(datasets: Sequence[xr.Dataset], outs, reported: dict | None = None
         paper = "" if not reported or rods not in reported else f" (paper {reported[rods]})"
         ax3.set_title(f"fitness {float(ds.fitness):.3g}{paper}", fontsize=8)
     fig.suptitle(f"{datasets[0].attrs['target_name']}: rod-count study")
-    return _save(fig, outs)
+    return save_figure(fig, outs)
 
 
 def optimizer_comparison(histories: Sequence[xr.Dataset], outs,
@@ -264,4 +274,4 @@ def optimizer_comparison(histories: Sequence[xr.Dataset], outs,
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
     fig.tight_layout()
-    return _save(fig, outs)
+    return save_figure(fig, outs)

@@ -32,13 +32,14 @@ RESIDUAL_UNITS = {"hemisphere": "m2", "paraboloid": "1", "semi-ellipsoid": "1",
 _PER_METRE = {"m2": "m", "m": "1", "1": "m-1"}
 
 
-def _var(dims, values, units: str, long_name: str, **attrs) -> xr.Variable:
+def cf_variable(dims, values, units: str, long_name: str, **attrs) -> xr.Variable:
+    """An xarray variable with the CF ``units`` and ``long_name`` every output carries."""
     return xr.Variable(dims, values, attrs={"units": units, "long_name": long_name, **attrs})
 
 
 def _flag(dims, values, long_name: str) -> xr.Variable:
     """A 0/1 integer flag (netCDF has no bool)."""
-    return _var(dims, np.asarray(values, dtype=np.int8), "1", long_name,
+    return cf_variable(dims, np.asarray(values, dtype=np.int8), "1", long_name,
                 flag_values=np.array([0, 1], dtype=np.int8), flag_meanings="false true")
 
 
@@ -77,12 +78,12 @@ def fitness_units(target_kind: str) -> str:
 
 def _coords(result, design, settings) -> dict:
     coords = {
-        "xyz": _var("xyz", ["x", "y", "z"], "1", "Cartesian component"),
-        "gene": _var("gene", list(design.gene_names), "1", "gene name (chromosome order)"),
+        "xyz": cf_variable("xyz", ["x", "y", "z"], "1", "Cartesian component"),
+        "gene": cf_variable("gene", list(design.gene_names), "1", "gene name (chromosome order)"),
     }
     if result.snapshots:
         static = settings.solver == "static"
-        coords["snapshot_parameter"] = _var(
+        coords["snapshot_parameter"] = cf_variable(
             "snapshot", [float(s) for s, _ in result.snapshots], "1" if static else "s",
             "actuation parameter lambda of the static continuation" if static
             else "time of the dynamic simulation")
@@ -98,52 +99,52 @@ def _geometry(result, design) -> dict:
     footprint = np.array([np.column_stack([rod.footprint_ends, np.zeros(2)])
                           for rod in design.layout.rods])
     return {
-        "positions": _var(("node", "xyz"), result.positions, "m", "equilibrium node position"),
-        "rest_positions": _var(("node", "xyz"), net.rest_positions, "m",
+        "positions": cf_variable(("node", "xyz"), result.positions, "m", "equilibrium node position"),
+        "rest_positions": cf_variable(("node", "xyz"), net.rest_positions, "m",
                                "flat (rest) node position"),
-        "node_rod": _var(("node", "slot"), net.node_rods(), "1",
+        "node_rod": cf_variable(("node", "slot"), net.node_rods(), "1",
                          "index of a rod through the node (-1: none)"),
         "is_crossing": _flag("node", crossing, "node is a rod crossing (shared by two rods)"),
         "is_fixed": _flag("node", fixed, "node position is prescribed (rod end)"),
-        "edge_nodes": _var(("edge", "end"), net.edges, "1", "node indices of the edge, "
+        "edge_nodes": cf_variable(("edge", "end"), net.edges, "1", "node indices of the edge, "
                            "oriented along its rod"),
-        "edge_rod": _var("edge", net.edge_rod, "1", "index of the rod the edge belongs to"),
-        "rod_label": _var("rod", np.array(net.rod_labels, dtype=str), "1",
+        "edge_rod": cf_variable("edge", net.edge_rod, "1", "index of the rod the edge belongs to"),
+        "rod_label": cf_variable("rod", np.array(net.rod_labels, dtype=str), "1",
                           "rod label (quarter rod and side)"),
-        "rod_end_initial": _var(("rod", "end", "xyz"), footprint, "m",
+        "rod_end_initial": cf_variable(("rod", "end", "xyz"), footprint, "m",
                                 "rod end position in the flat footprint"),
-        "rod_end_final": _var(("rod", "end", "xyz"), result.positions[rod_ends], "m",
+        "rod_end_final": cf_variable(("rod", "end", "xyz"), result.positions[rod_ends], "m",
                               "simulated position of the rod's end nodes"),
     }
 
 
 def _mechanics(result) -> dict:
     out = {
-        "axial_strain": _var("edge", result.strain, "1", "axial strain of the edge"),
-        "max_abs_strain": _var((), result.max_strain, "1", "largest absolute axial strain"),
+        "axial_strain": cf_variable("edge", result.strain, "1", "axial strain of the edge"),
+        "max_abs_strain": cf_variable((), result.max_strain, "1", "largest absolute axial strain"),
         "converged": _flag((), result.converged, "solver converged"),
         "stable": _flag((), result.stability.stable, "equilibrium is stable (free-DOF Hessian "
                         "positive definite)"),
         "gc7_ok": _flag((), result.gc7_ok, "GC7: no node below the ground"),
-        "iterations": _var((), np.int64(result.iterations), "1", "Newton iterations in total"),
-        "steps": _var((), np.int64(result.steps), "1", "continuation or time steps"),
-        "n_dofs": _var((), np.int64(result.n_dofs), "1", "degrees of freedom of the model"),
-        "n_free": _var((), np.int64(result.n_free), "1", "free degrees of freedom"),
-        "residual": _var((), result.residual, "N", "largest free residual force at the end "
+        "iterations": cf_variable((), np.int64(result.iterations), "1", "Newton iterations in total"),
+        "steps": cf_variable((), np.int64(result.steps), "1", "continuation or time steps"),
+        "n_dofs": cf_variable((), np.int64(result.n_dofs), "1", "degrees of freedom of the model"),
+        "n_free": cf_variable((), np.int64(result.n_free), "1", "free degrees of freedom"),
+        "residual": cf_variable((), result.residual, "N", "largest free residual force at the end "
                          "(twist DOFs of the full model: N m)"),
-        "force_tolerance": _var((), result.force_tol, "N", "Newton force tolerance applied "
+        "force_tolerance": cf_variable((), result.force_tol, "N", "Newton force tolerance applied "
                                 "(force_rtol * EI / L^2)"),
-        "z_min": _var((), result.z_min, "m", "lowest node height"),
-        "wall_time": _var((), result.wall_time, "s", "wall-clock time of the simulation"),
+        "z_min": cf_variable((), result.z_min, "m", "lowest node height"),
+        "wall_time": cf_variable((), result.wall_time, "s", "wall-clock time of the simulation"),
     }
     for part in ("stretch", "bend", "twist", "spring"):
-        out[f"energy_{part}"] = _var((), result.energies.get(part, 0.0), "J",
+        out[f"energy_{part}"] = cf_variable((), result.energies.get(part, 0.0), "J",
                                      f"{part} energy" + (" of the joint springs"
                                                          if part == "spring" else ""))
-    out["joint_gap"] = _var((), result.joint_gap, "m", "largest distance between the two "
+    out["joint_gap"] = cf_variable((), result.joint_gap, "m", "largest distance between the two "
                             "nodes of a spring joint (0 for shared-node joints)")
     if result.stability.min_eigenvalue is not None:
-        out["min_eigenvalue"] = _var((), result.stability.min_eigenvalue, "N/m",
+        out["min_eigenvalue"] = cf_variable((), result.stability.min_eigenvalue, "N/m",
                                      "smallest eigenvalue of the free-DOF Hessian")
     return out
 
@@ -153,16 +154,16 @@ def _shape_error(error, target_kind: str) -> dict:
         return {}
     units = fitness_units(target_kind)
     return {
-        "fitness": _var((), error.fitness, units, "fitness of eq. (22), mean |Gamma| / R_eq "
+        "fitness": cf_variable((), error.fitness, units, "fitness of eq. (22), mean |Gamma| / R_eq "
                         "with R_eq = (3 V / (2 pi))^(1/3) (text reading)"),
-        "fitness_printed_req": _var((), error.fitness_printed_req, units,
+        "fitness_printed_req": cf_variable((), error.fitness_printed_req, units,
                                     "fitness of eq. (22) with R_eq = (3/2 pi V)^(1/3) "
                                     "(printed reading)"),
-        "mean_distance": _var((), error.mean_distance, "m", "mean node distance to the target"),
-        "max_distance": _var((), error.max_distance, "m", "largest node distance to the target"),
-        "mean_distance_rel": _var((), error.mean_distance_rel, "1",
+        "mean_distance": cf_variable((), error.mean_distance, "m", "mean node distance to the target"),
+        "max_distance": cf_variable((), error.max_distance, "m", "largest node distance to the target"),
+        "mean_distance_rel": cf_variable((), error.mean_distance_rel, "1",
                                   "mean node distance to the target / R_eq (text reading)"),
-        "max_distance_rel": _var((), error.max_distance_rel, "1",
+        "max_distance_rel": cf_variable((), error.max_distance_rel, "1",
                                  "largest node distance to the target / R_eq (text reading)"),
     }
 
@@ -170,10 +171,10 @@ def _shape_error(error, target_kind: str) -> dict:
 def _design_vars(design, reachability) -> dict:
     units = gene_units(design.gene_names)
     return {
-        "genes": _var("gene", design.genes, "mixed",
+        "genes": cf_variable("gene", design.genes, "mixed",
                       "chromosome (mixed units: radii R_* in m, angles theta_* in rad; "
                       "per-gene units in gene_units)", gene_units=" ".join(units)),
-        "reachability_worst_ratio": _var((), reachability.worst_ratio, "1",
+        "reachability_worst_ratio": cf_variable((), reachability.worst_ratio, "1",
                                          "worst ratio of required to available end-to-end "
                                          "distance (> 1: rods must stretch)"),
     }
@@ -183,7 +184,7 @@ def _snapshots(result) -> dict:
     if not result.snapshots:
         return {}
     stack = np.stack([p for _, p in result.snapshots])
-    return {"snapshot_positions": _var(("snapshot", "node", "xyz"), stack, "m",
+    return {"snapshot_positions": cf_variable(("snapshot", "node", "xyz"), stack, "m",
                                        "node positions during the actuation")}
 
 

@@ -40,13 +40,10 @@ import numpy as np
 import xarray as xr
 
 import gridshell
-from gridshell.results import fitness_units, gene_units, read_dataset, write_dataset
+from gridshell.results import (cf_variable, fitness_units, gene_units, read_dataset,
+                               write_dataset)
 
 STATE = "optimizer_state"
-
-
-def _var(dims, values, units: str, long_name: str, **attrs) -> xr.Variable:
-    return xr.Variable(dims, values, attrs={"units": units, "long_name": long_name, **attrs})
 
 
 def best_path(path) -> Path:
@@ -117,31 +114,31 @@ class History:
         units = fitness_units(self.target_kind)
         gene_kw = {"gene_units": " ".join(gene_units(self.gene_names))}
         data = {
-            "genes": _var(("generation", "individual", "gene"), genes, "mixed",
+            "genes": cf_variable(("generation", "individual", "gene"), genes, "mixed",
                           "chromosome (radii R_* in m, angles theta_* in rad)", **gene_kw),
-            "fitness": _var(("generation", "individual"), fitness, units,
+            "fitness": cf_variable(("generation", "individual"), fitness, units,
                             "fitness of eq. (22); +inf: infeasible design"),
-            "reason": _var(("generation", "individual"), reasons, "1",
+            "reason": cf_variable(("generation", "individual"), reasons, "1",
                            "'ok' or why the design is infeasible"),
-            "population_size": _var("generation", sizes, "1", "individuals in the generation "
+            "population_size": cf_variable("generation", sizes, "1", "individuals in the generation "
                                     "(later entries along 'individual' are padding)"),
-            "best_fitness_so_far": _var("generation", best_f, units,
+            "best_fitness_so_far": cf_variable("generation", best_f, units,
                                         "lowest fitness evaluated so far"),
-            "best_genes_so_far": _var(("generation", "gene"), best_g, "mixed",
+            "best_genes_so_far": cf_variable(("generation", "gene"), best_g, "mixed",
                                       "chromosome of the lowest fitness so far", **gene_kw),
-            "n_simulations": _var("generation", np.array([r.n_simulations for r in
+            "n_simulations": cf_variable("generation", np.array([r.n_simulations for r in
                                                           self.records], dtype=np.int64),
                                   "1", "forward simulations run since the start"),
-            "wall_time": _var("generation", np.array([r.wall_time for r in self.records]), "s",
+            "wall_time": cf_variable("generation", np.array([r.wall_time for r in self.records]), "s",
                               "wall-clock time since the start"),
-            STATE: _var("state_byte", np.frombuffer(state, dtype=np.uint8), "1",
+            STATE: cf_variable("state_byte", np.frombuffer(state, dtype=np.uint8), "1",
                         "pickled optimiser state and fitness cache (for resuming)"),
             **(final or {}),
         }
         coords = {
-            "generation": _var("generation", np.arange(len(self.records)), "1",
+            "generation": cf_variable("generation", np.arange(len(self.records)), "1",
                                "generation index (initial population = 0)"),
-            "gene": _var("gene", self.gene_names, "1", "gene name (chromosome order)"),
+            "gene": cf_variable("gene", self.gene_names, "1", "gene name (chromosome order)"),
         }
         return xr.Dataset(data, coords=coords, attrs=self._attrs(final is not None))
 
@@ -198,33 +195,33 @@ def final_variables(gene_names, target_kind: str, genes, fitness: float, reason:
     units = fitness_units(target_kind)
     gene_kw = {"gene_units": " ".join(gene_units(gene_names))}
     out = {
-        "final_genes": _var("gene", np.asarray(genes, dtype=float), "mixed",
+        "final_genes": cf_variable("gene", np.asarray(genes, dtype=float), "mixed",
                             "chromosome of the final design", **gene_kw),
-        "final_fitness": _var((), float(fitness), units, "eq. (22) of the final design",
+        "final_fitness": cf_variable((), float(fitness), units, "eq. (22) of the final design",
                               reason=reason),
-        "optimizer_best_genes": _var("gene", np.asarray(optimizer_genes, dtype=float), "mixed",
+        "optimizer_best_genes": cf_variable("gene", np.asarray(optimizer_genes, dtype=float), "mixed",
                                      "best chromosome found by the optimiser", **gene_kw),
-        "optimizer_best_fitness": _var((), float(optimizer_fitness), units,
+        "optimizer_best_fitness": cf_variable((), float(optimizer_fitness), units,
                                        "eq. (22) of the optimiser's best design"),
-        "total_simulations": _var((), np.int64(n_simulations), "1",
+        "total_simulations": cf_variable((), np.int64(n_simulations), "1",
                                   "forward simulations of the whole run, refinement and "
                                   "final re-simulation included"),
     }
     if refinement is not None:
         r = refinement
         out |= {
-            "refined_genes": _var("gene", r.candidate_genes, "mixed",
+            "refined_genes": cf_variable("gene", r.candidate_genes, "mixed",
                                   "chromosome proposed by the refinement", **gene_kw),
-            "refined_fitness": _var((), r.candidate_fitness, units, "eq. (22) of the proposed "
+            "refined_fitness": cf_variable((), r.candidate_fitness, units, "eq. (22) of the proposed "
                                     "chromosome, simulated from scratch (+inf: infeasible)",
                                     reason=r.candidate_reason),
-            "refine_accepted": _var((), np.int8(r.accepted), "1", "refinement accepted",
+            "refine_accepted": cf_variable((), np.int8(r.accepted), "1", "refinement accepted",
                                     flag_values=np.array([0, 1], dtype=np.int8),
                                     flag_meanings="false true"),
-            "refine_simulations": _var((), np.int64(r.n_simulations), "1",
+            "refine_simulations": cf_variable((), np.int64(r.n_simulations), "1",
                                        "forward simulations of the refinement"),
-            "refine_cost_start": _var((), r.cost_start, "m3", "least-squares cost at the start"),
-            "refine_cost_end": _var((), r.cost_end, "m3", "least-squares cost at the end",
+            "refine_cost_start": cf_variable((), r.cost_start, "m3", "least-squares cost at the start"),
+            "refine_cost_end": cf_variable((), r.cost_end, "m3", "least-squares cost at the end",
                                     message=r.message),
         }
     return out

@@ -50,14 +50,14 @@ from ..design import Design, paper_design
 from ..genes import check_rods_per_direction
 from ..initial_guess import initial_genes
 from ..optimize.evaluation import FitnessSettings
-from ..results import fitness_units, to_json, write_dataset
+from ..figures import save_figure
+from ..results import cf_variable, fitness_units, to_json, write_dataset
 from ..simulate import SimulationResult, SimulationSettings, simulate
 from ..solvers.dynamic import DynamicSettings
 from ..solvers.static import StaticSettings
 from ..symmetry import symmetry_group
 from ..tables import write_table
 from ..targets import PAPER_TARGETS, paper_target
-from .solvers import _save_figure, _var
 
 STATUSES = ("ok", "unstable", "failed")
 OK, UNSTABLE, FAILED = range(3)
@@ -419,54 +419,54 @@ def study_dataset(study: AccuracyStudy, plan, per_target: dict, scaling: list[Me
                          for r in ref_rows], dtype=np.int8)
     tr = ("target", "run")
     data_vars = {
-        "status": _var(tr, status, "1", "outcome of the run", flag_values=np.arange(
+        "status": cf_variable(tr, status, "1", "outcome of the run", flag_values=np.arange(
             3, dtype=np.int8), flag_meanings=" ".join(STATUSES)),
-        "reason": _var(tr, reason.astype(str), "1", "solver status message"),
-        "wall_time": _var(tr, num["wall"], "s", "median wall-clock time of one forward solve "
+        "reason": cf_variable(tr, reason.astype(str), "1", "solver status message"),
+        "wall_time": cf_variable(tr, num["wall"], "s", "median wall-clock time of one forward solve "
                           "(network construction included; to failure for failed runs)"),
-        "cpu_time": _var(tr, num["cpu"], "s", "median CPU time of one forward solve"),
-        "max_distance": _var(tr, num["dmax"], "m", "largest node distance to the reference at "
+        "cpu_time": cf_variable(tr, num["cpu"], "s", "median CPU time of one forward solve"),
+        "max_distance": cf_variable(tr, num["dmax"], "m", "largest node distance to the reference at "
                              "equal rest arc length, nearest mirror image (NaN: failed run)"),
-        "rms_distance": _var(tr, num["drms"], "m", "RMS node distance to the reference at "
+        "rms_distance": cf_variable(tr, num["drms"], "m", "RMS node distance to the reference at "
                              "equal rest arc length, nearest mirror image (NaN: failed run)"),
-        "fitness": _var(tr, num["fit"], "mixed: per target, see fitness_units",
+        "fitness": cf_variable(tr, num["fit"], "mixed: per target, see fitness_units",
                         "fitness of eq. (22), R_eq as in the text (NaN: failed run)"),
-        "fitness_error": _var(tr, fit_err, "mixed: per target, see fitness_units",
+        "fitness_error": cf_variable(tr, fit_err, "mixed: per target, see fitness_units",
                               "|fitness - reference fitness| (NaN: failed run)"),
-        "fitness_rel_error": _var(tr, fit_err / ref_fit[:, None], "1",
+        "fitness_rel_error": cf_variable(tr, fit_err / ref_fit[:, None], "1",
                                   "|fitness - reference fitness| / reference fitness"),
-        "max_strain": _var(tr, num["strain"], "1", "largest absolute axial strain"),
-        "gc7_ok": _var(tr, gc7, "1", "all nodes above ground (GC7)",
+        "max_strain": cf_variable(tr, num["strain"], "1", "largest absolute axial strain"),
+        "gc7_ok": cf_variable(tr, gc7, "1", "all nodes above ground (GC7)",
                        flag_values=np.array([0, 1], dtype=np.int8), flag_meanings="false true"),
-        "dofs": _var(tr, ints["dofs"], "1", "degrees of freedom of the model"),
-        "free_dofs": _var(tr, ints["free"], "1", "free (unprescribed) degrees of freedom"),
-        "unknowns": _var(tr, ints["unknowns"], "1",
+        "dofs": cf_variable(tr, ints["dofs"], "1", "degrees of freedom of the model"),
+        "free_dofs": cf_variable(tr, ints["free"], "1", "free (unprescribed) degrees of freedom"),
+        "unknowns": cf_variable(tr, ints["unknowns"], "1",
                          "unknowns of the Newton system (after symmetry reduction)"),
-        "iterations": _var(tr, ints["iterations"], "1", "Newton iterations in all"),
-        "steps": _var(tr, ints["steps"], "1", "continuation or time steps"),
-        "reference_fitness": _var("target", ref_fit, "mixed: per target, see fitness_units",
+        "iterations": cf_variable(tr, ints["iterations"], "1", "Newton iterations in all"),
+        "steps": cf_variable(tr, ints["steps"], "1", "continuation or time steps"),
+        "reference_fitness": cf_variable("target", ref_fit, "mixed: per target, see fitness_units",
                                   "fitness of eq. (22) of the reference"),
-        "fitness_units": _var("target", [r["units"] for r in ref_rows], "1",
+        "fitness_units": cf_variable("target", [r["units"] for r in ref_rows], "1",
                               "units of the fitness of eq. (22) for the target"),
-        "reference_wall_time": _var("target", [r["wall"] for r in ref_rows], "s",
+        "reference_wall_time": cf_variable("target", [r["wall"] for r in ref_rows], "s",
                                     "wall-clock time of the reference solve"),
-        "reference_free_dofs": _var("target", [r["free"] for r in ref_rows], "1",
+        "reference_free_dofs": cf_variable("target", [r["free"] for r in ref_rows], "1",
                                     "free degrees of freedom of the reference"),
-        "reference_max_strain": _var("target", [r["strain"] for r in ref_rows], "1",
+        "reference_max_strain": cf_variable("target", [r["strain"] for r in ref_rows], "1",
                                      "largest absolute axial strain of the reference"),
-        "reference_check_distance": _var(
+        "reference_check_distance": cf_variable(
             "target", [r["check_distance"] for r in ref_rows], "m",
             "largest node distance between the reference and its check solve (at "
             "check_nodes_per_cell): an estimate of the reference's own error"),
-        "reference_check_fitness_rel": _var(
+        "reference_check_fitness_rel": cf_variable(
             "target", [r["check_fitness"] for r in ref_rows], "1",
             "relative fitness difference between the reference and its check solve"),
-        "rankable": _var("target", rankable, "1", "reference design admissible to the "
+        "rankable": cf_variable("target", rankable, "1", "reference design admissible to the "
                          "optimiser (strain <= strain_limit, stable, GC7): its accuracy "
                          "matters for ranking", flag_values=np.array([0, 1], dtype=np.int8),
                          flag_meanings="false true"),
     }
-    coords = _run_coords(plan) | {"target": _var("target", names, "1", "Table 2 design")}
+    coords = _run_coords(plan) | {"target": cf_variable("target", names, "1", "Table 2 design")}
     ds = xr.Dataset(data_vars, coords=coords)
     ds = ds.assign(_scaling_vars(study, scaling))
     ds.attrs = _attrs(study, total_wall_time, load)
@@ -475,10 +475,10 @@ def study_dataset(study: AccuracyStudy, plan, per_target: dict, scaling: list[Me
 
 def _run_coords(plan) -> dict:
     settings = [s for s, _ in plan]
-    coords = {"run": _var("run", np.arange(len(plan)), "1", "setting index"),
-              "knob": _var("run", [k for _, k in plan], "1", "sweep the setting belongs to "
+    coords = {"run": cf_variable("run", np.arange(len(plan)), "1", "setting index"),
+              "knob": cf_variable("run", [k for _, k in plan], "1", "sweep the setting belongs to "
                            "(first one if several)"),
-              "label": _var("run", [s.label for s in settings], "1", "setting in words")}
+              "label": cf_variable("run", [s.label for s in settings], "1", "setting in words")}
     units = {"nodes_per_cell": ("1", "edges per grid cell"),
              "force_rtol": ("1", "Newton force tolerance relative to EI / L^2"),
              "first_step": ("1", "first continuation step in the actuation parameter"),
@@ -487,7 +487,7 @@ def _run_coords(plan) -> dict:
              "model": ("1", "rod model"), "joint": ("1", "joint method at the crossings")}
     for f in fields(Setting):
         unit, long_name = units[f.name]
-        coords[f.name] = _var("run", [getattr(s, f.name) for s in settings], unit, long_name)
+        coords[f.name] = cf_variable("run", [getattr(s, f.name) for s in settings], unit, long_name)
     return coords
 
 
@@ -502,30 +502,30 @@ def _scaling_vars(study: AccuracyStudy, scaling: list[Measured]) -> dict:
     p_rods, c_rods = fit_power_law(np.array(rods)[ok], wall[ok])
     p_cpu, _ = fit_power_law(free[ok], cpu[ok])
     return {
-        "scaling_wall_time": _var("rods", wall, "s", "median wall-clock time of one forward "
+        "scaling_wall_time": cf_variable("rods", wall, "s", "median wall-clock time of one forward "
                                   "solve, default static setting"),
-        "scaling_cpu_time": _var("rods", cpu, "s", "median CPU time of one forward solve"),
-        "scaling_dofs": _var("rods", [m.result.n_dofs for m in scaling], "1",
+        "scaling_cpu_time": cf_variable("rods", cpu, "s", "median CPU time of one forward solve"),
+        "scaling_dofs": cf_variable("rods", [m.result.n_dofs for m in scaling], "1",
                              "degrees of freedom of the model"),
-        "scaling_free_dofs": _var("rods", free, "1", "free degrees of freedom"),
-        "scaling_unknowns": _var("rods", [unknowns(m.result) for m in scaling], "1",
+        "scaling_free_dofs": cf_variable("rods", free, "1", "free degrees of freedom"),
+        "scaling_unknowns": cf_variable("rods", [unknowns(m.result) for m in scaling], "1",
                                  "unknowns of the Newton system (after symmetry reduction)"),
-        "scaling_status": _var("rods", [status_of(m.result) for m in scaling], "1",
+        "scaling_status": cf_variable("rods", [status_of(m.result) for m in scaling], "1",
                                "outcome of the run", flag_values=np.arange(3, dtype=np.int8),
                                flag_meanings=" ".join(STATUSES)),
-        "scaling_reason": _var("rods", [m.result.reason for m in scaling], "1",
+        "scaling_reason": cf_variable("rods", [m.result.reason for m in scaling], "1",
                                "solver status message"),
-        "scaling_fitness": _var("rods", [m.result.error.fitness for m in scaling],
+        "scaling_fitness": cf_variable("rods", [m.result.error.fitness for m in scaling],
                                 fitness_units(paper_target(study.scaling_target).kind),
                                 "fitness of eq. (22)"),
-        "exponent_time_vs_dofs": _var((), p_dofs, "1", "p in wall time = c * free_dofs^p "
+        "exponent_time_vs_dofs": cf_variable((), p_dofs, "1", "p in wall time = c * free_dofs^p "
                                       "(least squares on logs, converged runs)"),
-        "prefactor_time_vs_dofs": _var((), c_dofs, "s", "c in wall time = c * free_dofs^p"),
-        "exponent_time_vs_rods": _var((), p_rods, "1", "p in wall time = c * rods^p"),
-        "prefactor_time_vs_rods": _var((), c_rods, "s", "c in wall time = c * rods^p"),
-        "exponent_cpu_time_vs_dofs": _var((), p_cpu, "1", "p in CPU time = c * free_dofs^p"),
-        "rods": _var("rods", rods, "1", "total rod count (both directions)"),
-        "rods_per_direction": _var("rods", n, "1", "rods per direction"),
+        "prefactor_time_vs_dofs": cf_variable((), c_dofs, "s", "c in wall time = c * free_dofs^p"),
+        "exponent_time_vs_rods": cf_variable((), p_rods, "1", "p in wall time = c * rods^p"),
+        "prefactor_time_vs_rods": cf_variable((), c_rods, "s", "c in wall time = c * rods^p"),
+        "exponent_cpu_time_vs_dofs": cf_variable((), p_cpu, "1", "p in CPU time = c * free_dofs^p"),
+        "rods": cf_variable("rods", rods, "1", "total rod count (both directions)"),
+        "rods_per_direction": cf_variable("rods", n, "1", "rods per direction"),
     }
 
 
@@ -543,18 +543,18 @@ def annotate(ds: xr.Dataset) -> xr.Dataset:
     per_target = [choose_default(ds, targets=[t]) for t in ds.target.values]
     overall = choose_default(ds)
     ds = ds.assign(
-        on_front=_var(("target", "run"), fronts["d"], "1",
+        on_front=cf_variable(("target", "run"), fronts["d"], "1",
                       "on the Pareto front of wall time vs max node distance (ok runs, errors "
                       "within front_resolution count as equal)", **flag),
-        on_front_fitness=_var(("target", "run"), fronts["f"], "1", "on the Pareto front of "
+        on_front_fitness=cf_variable(("target", "run"), fronts["f"], "1", "on the Pareto front of "
                               "wall time vs relative fitness error (ok runs)", **flag),
-        chosen_run_per_target=_var("target", [-1 if c is None else c for c in per_target], "1",
+        chosen_run_per_target=cf_variable("target", [-1 if c is None else c for c in per_target], "1",
                                    "cheapest run within both thresholds on this target "
                                    "(-1: none)"),
-        chosen_run=_var((), -1 if overall is None else overall, "1",
+        chosen_run=cf_variable((), -1 if overall is None else overall, "1",
                         "cheapest run within both thresholds on every rankable target "
                         "(-1: none)"),
-        default_run=_var((), _default_index(ds), "1", "run of the current library default"))
+        default_run=cf_variable((), _default_index(ds), "1", "run of the current library default"))
     ds.attrs["chosen_default"] = "none" if overall is None else str(ds.label.values[overall])
     return ds
 
@@ -768,8 +768,7 @@ def write_accuracy_study(ds: xr.Dataset, out_dir) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = [write_dataset(ds, out_dir / "accuracy.nc")]
     for stem, fig in (("accuracy", plot_accuracy_study(ds)), ("accuracy_cost", plot_cost(ds))):
-        for suffix in ("png", "pdf"):
-            paths.append(_save_figure(fig, out_dir / f"{stem}.{suffix}"))
+        paths += save_figure(fig, [out_dir / f"{stem}.png", out_dir / f"{stem}.pdf"])
     for stem, table in (("accuracy_pareto", pareto_table(ds)),
                         ("accuracy_chosen", chosen_table(ds))):
         write_table(table, out_dir / f"{stem}.csv", out_dir / f"{stem}.md")

@@ -27,9 +27,7 @@ round-off (the node order differs between a spring network and a shared-node one
 from __future__ import annotations
 
 import json
-import os
 import time
-import uuid
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
@@ -51,7 +49,8 @@ from ..design import paper_reference
 from ..initial_guess import initial_quarter
 from ..layout import GridLayout, build_layout
 from ..network import RodNetwork, gridshell_network
-from ..results import to_json, write_dataset
+from ..figures import save_figure
+from ..results import cf_variable, to_json, write_dataset
 from ..section import Section
 from ..simulate import JOINTS, SimulationResult, SimulationSettings, simulate_network
 from ..solvers.dynamic import DynamicSettings
@@ -238,10 +237,6 @@ def run_solver_study(study: SolverStudy | None = None) -> xr.Dataset:
                          time.perf_counter() - start)
 
 
-def _var(dims, values, units: str, long_name: str, **attrs) -> xr.Variable:
-    return xr.Variable(dims, values, attrs={"units": units, "long_name": long_name, **attrs})
-
-
 def _grid_index(study: SolverStudy, run: Run) -> list[tuple[int, int, int, int]]:
     """Cells of the (method, k_s, dt, discretisation) grid a run fills."""
     m = study.methods.index(run.method)
@@ -273,42 +268,42 @@ def study_dataset(study: SolverStudy, runs: list[Run], measured: list[Measured],
     names = [name for name, _ in study.discretisations]
     ref = [references[name] for name in names]
     data = {
-        "outcome": _var(("method", "k_s", "dt", "discretisation"), outcome, "1",
+        "outcome": cf_variable(("method", "k_s", "dt", "discretisation"), outcome, "1",
                         "outcome of the run against the shared-node reference",
                         flag_values=np.arange(3, dtype=np.int8), flag_meanings=" ".join(OUTCOMES)),
-        "wall_time": _var(("method", "k_s", "dt", "discretisation"), wall, "s",
+        "wall_time": cf_variable(("method", "k_s", "dt", "discretisation"), wall, "s",
                           "wall-clock time of the run (to failure for failed runs)"),
-        "cpu_time": _var(("method", "k_s", "dt", "discretisation"), cpu, "s",
+        "cpu_time": cf_variable(("method", "k_s", "dt", "discretisation"), cpu, "s",
                          "CPU time of the run's process (to failure for failed runs)"),
-        "max_distance": _var(("method", "k_s", "dt", "discretisation"), distance, "m",
+        "max_distance": cf_variable(("method", "k_s", "dt", "discretisation"), distance, "m",
                              "largest node distance to the reference or its nearest mirror "
                              "image (NaN: failed run)"),
-        "joint_gap": _var(("method", "k_s", "dt", "discretisation"), gap, "m",
+        "joint_gap": cf_variable(("method", "k_s", "dt", "discretisation"), gap, "m",
                           "largest distance between spring-joined nodes at the end"),
-        "dofs": _var(("method", "k_s", "dt", "discretisation"), dofs, "1",
+        "dofs": cf_variable(("method", "k_s", "dt", "discretisation"), dofs, "1",
                      "degrees of freedom of the model"),
-        "steps": _var(("method", "k_s", "dt", "discretisation"), steps, "1",
+        "steps": cf_variable(("method", "k_s", "dt", "discretisation"), steps, "1",
                       "time and relaxation steps taken"),
-        "reason": _var(("method", "k_s", "dt", "discretisation"), reason.astype(str), "1",
+        "reason": cf_variable(("method", "k_s", "dt", "discretisation"), reason.astype(str), "1",
                        "solver status message"),
-        "reference_wall_time": _var("discretisation", [r.result.wall_time for r in ref], "s",
+        "reference_wall_time": cf_variable("discretisation", [r.result.wall_time for r in ref], "s",
                                     "wall-clock time of the reference run"),
-        "reference_cpu_time": _var("discretisation", [r.cpu_time for r in ref], "s",
+        "reference_cpu_time": cf_variable("discretisation", [r.cpu_time for r in ref], "s",
                                    "CPU time of the reference run"),
-        "reference_dofs": _var("discretisation", [r.result.n_dofs for r in ref], "1",
+        "reference_dofs": cf_variable("discretisation", [r.result.n_dofs for r in ref], "1",
                                "degrees of freedom of the reference run"),
-        "total_wall_time": _var((), total_wall_time, "s",
+        "total_wall_time": cf_variable((), total_wall_time, "s",
                                 "wall-clock time of the whole study, references included"),
-        "total_cpu_time": _var((), sum(m.cpu_time for m in [*measured, *references.values()]),
+        "total_cpu_time": cf_variable((), sum(m.cpu_time for m in [*measured, *references.values()]),
                                "s", "CPU time of all runs, references included"),
     }
     coords = {
-        "method": _var("method", list(study.methods), "1", "joint method at the crossings"),
-        "k_s": _var("k_s", list(study.spring_stiffness), "1",
+        "method": cf_variable("method", list(study.methods), "1", "joint method at the crossings"),
+        "k_s": cf_variable("k_s", list(study.spring_stiffness), "1",
                     "spring constant k_s / EI (k_s = c EI / (1 m)^2 in N, stiffness k_s / 1e-6 m)"),
-        "dt": _var("dt", list(study.time_steps), "s", "fixed time step"),
-        "discretisation": _var("discretisation", names, "1", "discretisation name"),
-        "nodes_per_cell": _var("discretisation", [k for _, k in study.discretisations], "1",
+        "dt": cf_variable("dt", list(study.time_steps), "s", "fixed time step"),
+        "discretisation": cf_variable("discretisation", names, "1", "discretisation name"),
+        "nodes_per_cell": cf_variable("discretisation", [k for _, k in study.discretisations], "1",
                                "edges per grid cell"),
     }
     return xr.Dataset(data, coords=coords, attrs=_attrs(study))
@@ -438,18 +433,5 @@ def write_solver_study(ds: xr.Dataset, out_dir) -> list[Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = [write_dataset(ds, out_dir / "solvers.nc")]
-    fig = plot_solver_study(ds)
-    for suffix in ("png", "pdf"):
-        paths.append(_save_figure(fig, out_dir / f"solvers.{suffix}"))
-    return paths
-
-
-def _save_figure(fig: Figure, path: Path) -> Path:
-    """Save ``fig`` to a temporary name in the folder, then rename."""
-    tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex}{path.suffix}")
-    try:
-        fig.savefig(tmp, dpi=150)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    return paths + save_figure(plot_solver_study(ds),
+                               [out_dir / "solvers.png", out_dir / "solvers.pdf"])
