@@ -28,10 +28,11 @@ ground depth in units of ``strain_limit * R_eq`` (``-z_min / (strain_limit R_eq)
 1 % limit a node 1 % of R_eq below the ground weighs as much as a strain at twice the limit);
 0 for the other stages. GC7 and strain share a stage because neither is nearer to a valid
 design than the other: with many rods the search crosses both (26-rod Gaussian: most samples
-near the initial chromosome sink 2-5 cm below the ground while it strains 2.5 %). Each stage thus occupies its own
-band ``[base, base + 1)``, designs further from a simulation rank lower, and every infeasible
-value (>= 10) ranks behind every feasible one as long as eq. (22) stays below 10 (it is below 1
-for the paper's targets).
+near the initial chromosome sink 2-5 cm below the ground while it strains 2.5 %).
+
+Each stage thus occupies its own band ``[base, base + 1)``, designs further from a simulation
+rank lower, and every infeasible value (>= 10) ranks behind every feasible one as long as
+eq. (22) stays below 10 (it is below 1 for the paper's targets).
 
 **Cache.** Results are kept by the exact bytes of the float64 gene vector, so identical genes
 (elites, duplicate children, repeated rows of one batch) are never simulated twice.
