@@ -85,13 +85,36 @@ def test_ground_and_strain_violations_share_one_graded_measure():
     settings = FitnessSettings()                     # strain limit 1 %
     below = evaluation.check_result(_shape(-0.005, 0.005), settings)
     assert below.reason.startswith("GC7") and "strain" not in below.reason
-    assert below.graded == pytest.approx(10.0 + 1.0 / 2.0)   # 5 mm = 1 % of R_eq: m = 1
+    assert below.fitness == np.inf
+    assert below.graded == pytest.approx(0.01 + 1.0)          # 5 mm = 1 % of R_eq: m = 1
     both = evaluation.check_result(_shape(-0.005, 0.02), settings)
     assert "GC7" in both.reason and "strain 0.02" in both.reason
-    assert both.graded == pytest.approx(10.0 + 2.0 / 3.0)    # m = 1 + (2 - 1)
+    assert both.graded == pytest.approx(0.01 + 2.0)           # m = 1 + (2 - 1)
     deeper = evaluation.check_result(_shape(-0.05, 0.005), settings)
     assert below.graded < both.graded < deeper.graded < STAGE_PENALTY["stability"]
     assert evaluation.check_result(_shape(0.0, 0.005), settings).reason == evaluation.OK
+
+
+def test_a_shape_just_over_the_limit_ranks_next_to_its_feasible_neighbours():
+    """Exact penalty: eq. (22) plus the excess, so a design straining 1.001 % ranks between
+    feasible designs (not behind all of them); a far worse shape is capped below the other
+    stages' bands, and the penalty grows with the excess throughout."""
+    settings = FitnessSettings()
+    just_over = evaluation.check_result(_shape(0.0, 0.01001), settings)
+    assert just_over.fitness == np.inf and just_over.reason.startswith("strain 0.01001")
+    assert just_over.graded == pytest.approx(0.01 + 0.001)
+    assert 0.01 < just_over.graded < 0.02
+    strains = np.linspace(0.0101, 2.0, 200)
+    graded = [evaluation.check_result(_shape(0.0, e), settings).graded for e in strains]
+    assert np.all(np.diff(graded) > 0)
+    assert graded[-1] < STAGE_PENALTY["shape"] + 1 < STAGE_PENALTY["stability"]
+
+
+def test_a_shape_without_a_finite_fitness_keeps_the_band_value():
+    outcome = _shape(-0.005, 0.005)
+    outcome.error.fitness = np.nan
+    rejected = evaluation.check_result(outcome, FitnessSettings())
+    assert rejected.graded == pytest.approx(10.0 + 1.0 / 2.0)
 
 
 def test_a_strain_above_the_limit_is_rejected_after_the_simulation():
@@ -99,7 +122,8 @@ def test_a_strain_above_the_limit_is_rejected_after_the_simulation():
     fitness, reasons, ran = ev.evaluate(TABLE2.genes)
     assert fitness[0] == np.inf and ran == 1
     assert reasons[0].startswith("strain ") and "above the limit 1e-06" in reasons[0]
-    assert STAGE_PENALTY["shape"] < ev.graded_fitness(TABLE2.genes)[0] < STAGE_PENALTY["shape"] + 1
+    graded = ev.graded_fitness(TABLE2.genes)[0]
+    assert np.isfinite(graded) and graded < STAGE_PENALTY["shape"] + 1
 
 
 def test_identical_genes_are_simulated_once(counted):

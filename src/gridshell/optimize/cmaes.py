@@ -17,7 +17,10 @@
   feasible point the penalty is the constant 1, so an all-infeasible start ends the current
   run at once through cma's flat-fitness tests (``tolfun`` or ``tolflatfitness``) and
   triggers a restart: like the paper's GA, CMA-ES wants a feasible initial chromosome.
-  ``best_x`` and ``best_f`` use the true fitness.
+  ``best_x`` and ``best_f`` are the best of the values told (restarts from ``"best"`` start
+  there); told graded penalties (:mod:`gridshell.optimize.evaluation`), that can be a design
+  just over a limit, while :func:`gridshell.optimize.run.run_design` takes its final design
+  from the history, feasible only.
 - **Stopping and restarts (IPOP).** After each generation cma's ``stop()`` is consulted. When it
   fires and restarts remain and the budget is not spent, a new ``CMAEvolutionStrategy`` starts
   from the best point so far (``restart_from="best"``) or the initial point

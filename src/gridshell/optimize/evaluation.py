@@ -19,8 +19,8 @@ reading) and the reason ``"ok"``.
 
 **Graded values.** Optimisers that must rank infeasible designs (CMA-ES, methods that need
 finite values) can use :meth:`FitnessEvaluator.graded_fitness`: feasible designs keep eq. (22);
-an infeasible one scores ``STAGE_PENALTY[stage] + m / (1 + m)``, where the stage is the check
-that failed and ``m >= 0`` measures how badly: the summed GC1-GC6 violation amounts
+an infeasible one is graded by the check that failed (its stage) and a measure ``m >= 0`` of how
+badly: the summed GC1-GC6 violation amounts
 (:attr:`gridshell.constraints.ConstraintReport.total_amount`, m and rad), the
 reachability excess ``worst_ratio - 1``, or, for a simulated shape that breaks GC7 or the strain
 limit (one stage, ``"shape"``), the strain excess ``max_strain / strain_limit - 1`` plus the
@@ -30,9 +30,22 @@ ground depth in units of ``strain_limit * R_eq`` (``-z_min / (strain_limit R_eq)
 design than the other: with many rods the search crosses both (26-rod Gaussian: most samples
 near the initial chromosome sink 2-5 cm below the ground while it strains 2.5 %).
 
-Each stage thus occupies its own band ``[base, base + 1)``, designs further from a simulation
-rank lower, and every infeasible value (>= 10) ranks behind every feasible one as long as
-eq. (22) stays below 10 (it is below 1 for the paper's targets).
+- Checks before or without a shape (constraints, reachability, convergence, stability,
+  invalid genes) score ``STAGE_PENALTY[stage] + m / (1 + m)``: each stage occupies its own
+  band ``[base, base + 1)``, designs further from a simulation rank lower, and all rank behind
+  every feasible design as long as eq. (22) stays below 10 (it is below 1 for the paper's
+  targets).
+- A simulated shape that breaks GC7 or the strain limit has its own eq. (22) value, so it is
+  scored as an exact penalty, ``min(eq22 + m, STAGE_PENALTY["shape"] + m / (1 + m))``: a design
+  just over the limit ranks among the feasible designs next to it instead of behind all of
+  them. Good designs often sit on the strain limit (semi-ellipsoid, 10 rods: the best designs
+  strain 0.9-1.0 %), and a band behind every feasible design works like a death penalty there:
+  half of CMA-ES's samples near the optimum look infinitely bad and its step collapses. Measured
+  (CMA-ES, 3,000 evaluations, seed 0, 4 edges per cell): 0.121 with the band, 0.055 with the
+  exact penalty. The cap keeps badly failed shapes ahead of simulation failures.
+
+The history always stores ``+inf`` for infeasible designs, and the best design of a run is the
+best feasible one, whatever the optimiser was told.
 
 **Cache.** Results are kept by the exact bytes of the float64 gene vector, so identical genes
 (elites, duplicate children, repeated rows of one batch) are never simulated twice.
@@ -144,9 +157,12 @@ def check_result(result: SimulationResult, settings: FitnessSettings) -> Evaluat
         reasons.append(f"strain {result.max_strain:.4g} above the limit "
                        f"{settings.strain_limit:g}")
         measure += result.max_strain / settings.strain_limit - 1.0
-    if reasons:
-        return _reject("shape", "; ".join(reasons), measure, simulated=True)
     fitness = float(result.error.fitness)
+    if reasons:
+        rejected = _reject("shape", "; ".join(reasons), measure, simulated=True)
+        if not np.isfinite(fitness):
+            return rejected
+        return rejected._replace(graded=min(fitness + measure, rejected.graded))
     return Evaluation(fitness, OK, fitness, True)
 
 
