@@ -27,6 +27,9 @@ targets:
       - rods: [22, 26]                     # the first valid 26-rod design appears after ~1100
         search:
           cmaes: {max_evaluations: 1500}
+      - rods: [26]                         # its initial chromosome strains 2.5 %: weigh the
+        search:                            # excess 10x so the search leaves the strained region
+          fitness: {shape_penalty_weight: 10}
   semi-ellipsoid:
     surface: {kind: semi-ellipsoid}
     rods: [10]

@@ -110,6 +110,14 @@ def test_a_shape_just_over_the_limit_ranks_next_to_its_feasible_neighbours():
     assert graded[-1] < STAGE_PENALTY["shape"] + 1 < STAGE_PENALTY["stability"]
 
 
+def test_the_shape_penalty_weight_scales_the_excess_and_must_be_positive():
+    heavy = FitnessSettings(shape_penalty_weight=10.0)
+    assert evaluation.check_result(_shape(0.0, 0.0101), heavy).graded == pytest.approx(0.01 + 0.1)
+    for bad in (0.0, -1.0, np.nan, np.inf):
+        with pytest.raises(ValueError, match="shape_penalty_weight must be finite and > 0"):
+            FitnessSettings(shape_penalty_weight=bad)
+
+
 def test_a_shape_without_a_finite_fitness_keeps_the_band_value():
     outcome = _shape(-0.005, 0.005)
     outcome.error.fitness = np.nan

@@ -222,7 +222,7 @@ def cmd_design(args) -> int:
     n = rods_per_direction(args.rods)
     ga_settings, cmaes_settings = _search_settings(args)
     fitness = FitnessSettings(
-        strain_limit=args.strain_limit,
+        strain_limit=args.strain_limit, shape_penalty_weight=args.shape_penalty_weight,
         simulation=SimulationSettings(nodes_per_cell=args.nodes_per_cell))
     outcome = run_design(target, n, args.optimizer, seed=args.seed, workers=args.workers,
                          out=Path(args.out), refine=args.refine, ga_settings=ga_settings,
@@ -261,6 +261,10 @@ def _add_design(subparsers) -> None:
                    help="processes for the simulations (default %(default)s)")
     p.add_argument("--strain-limit", type=float, default=FitnessSettings.strain_limit,
                    help="largest admissible axial strain (default %(default)s)")
+    p.add_argument("--shape-penalty-weight", type=float, metavar="W",
+                   default=FitnessSettings.shape_penalty_weight,
+                   help="CMA-ES: a shape over the strain limit or below the ground scores "
+                        "eq. (22) + W * excess (default %(default)s)")
     p.add_argument("--nodes-per-cell", type=_positive_int,
                    default=SimulationSettings.nodes_per_cell, metavar="K",
                    help="edges per grid cell (default %(default)s)")

@@ -114,7 +114,8 @@ def fitness_settings(search_config: Mapping) -> FitnessSettings:
         strain_limit=f["strain_limit"], require_stable=f["require_stable"],
         constraints=ConstraintSettings(radius_bounds=tuple(f["radius_bounds"])),
         simulation=SimulationSettings(nodes_per_cell=f["nodes_per_cell"]),
-        final_angle_reading=f["final_angle_reading"], graded=f["graded"])
+        final_angle_reading=f["final_angle_reading"], graded=f["graded"],
+        shape_penalty_weight=f["shape_penalty_weight"])
 
 
 def ga_settings(search_config: Mapping) -> GASettings:

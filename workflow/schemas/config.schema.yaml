@@ -135,6 +135,7 @@ properties:
           require_stable: {type: boolean, default: true, description: "reject unstable equilibria"}
           final_angle_reading: {type: string, enum: [polar, parametric], default: polar, description: "reading of the final angles on an elliptic boundary"}
           graded: {type: ["boolean", "null"], default: null, description: "tell the optimizer graded finite penalties (true) or +inf (false) for infeasible designs; null: graded for CMA-ES, +inf for the GA as in the paper"}
+          shape_penalty_weight: {type: number, exclusiveMinimum: 0, default: 1.0, description: "graded value of a simulated shape over the strain limit or below the ground: eq. (22) + weight * excess (gridshell.optimize.evaluation)"}
           nodes_per_cell: {type: integer, minimum: 1, default: 4, description: "rod edges per grid cell during the search"}
           radius_bounds:
             description: "bounds of the radius genes R_* (m)"

@@ -36,13 +36,18 @@ near the initial chromosome sink 2-5 cm below the ground while it strains 2.5 %)
   every feasible design as long as eq. (22) stays below 10 (it is below 1 for the paper's
   targets).
 - A simulated shape that breaks GC7 or the strain limit has its own eq. (22) value, so it is
-  scored as an exact penalty, ``min(eq22 + m, STAGE_PENALTY["shape"] + m / (1 + m))``: a design
-  just over the limit ranks among the feasible designs next to it instead of behind all of
-  them. Good designs often sit on the strain limit (semi-ellipsoid, 10 rods: the best designs
-  strain 0.9-1.0 %), and a band behind every feasible design works like a death penalty there:
-  half of CMA-ES's samples near the optimum look infinitely bad and its step collapses. Measured
-  (CMA-ES, 3,000 evaluations, seed 0, 4 edges per cell): 0.121 with the band, 0.055 with the
-  exact penalty. The cap keeps badly failed shapes ahead of simulation failures.
+  scored as a penalty on it, ``min(eq22 + w m, STAGE_PENALTY["shape"] + m / (1 + m))`` with
+  ``w = FitnessSettings.shape_penalty_weight``: a design just over the limit ranks among the
+  feasible designs next to it instead of behind all of them. Good designs often sit on the
+  strain limit (semi-ellipsoid, 10 rods: the best designs strain 0.9-1.0 %), and a band behind
+  every feasible design works like a death penalty there: half of CMA-ES's samples near the
+  optimum look infinitely bad. The weight trades that against time spent outside the limit: a
+  design whose eq. (22) gains more than ``w`` per unit of excess ranks ahead of feasible ones.
+  Measured with CMA-ES, seed 0, 4 edges per cell: semi-ellipsoid 0.121 with the band alone,
+  0.055 with ``w = 1`` and 0.167 with ``w = 10`` (3,000 / 2,500 evaluations); 26-rod Gaussian (2
+  edges per cell, 1,500 evaluations), whose initial chromosome strains 2.5 %: 0.080 with the
+  band, 0.230 with ``w = 1`` (first feasible design after 570 simulations) and 0.083 with
+  ``w = 10``. The cap keeps badly failed shapes ahead of simulation failures.
 
 The history always stores ``+inf`` for infeasible designs, and the best design of a run is the
 best feasible one, whatever the optimiser was told.
@@ -95,7 +100,8 @@ class FitnessSettings:
     (:mod:`gridshell.layout`); ``graded``: tell the optimiser the finite graded values instead
     of ``+inf`` for infeasible designs (histories always store ``+inf``); None chooses per
     optimiser (:func:`gridshell.optimize.run.run_design`: graded for CMA-ES, +inf for the GA as
-    in the paper).
+    in the paper); ``shape_penalty_weight``: weight ``w > 0`` of the excess in the graded value
+    of a shape over the strain limit or below the ground, ``eq22 + w m`` (module docstring).
     """
 
     strain_limit: float = 0.01
@@ -104,10 +110,13 @@ class FitnessSettings:
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     final_angle_reading: str = "polar"
     graded: bool | None = None
+    shape_penalty_weight: float = 1.0
 
     def __post_init__(self):
-        if not (np.isfinite(self.strain_limit) and self.strain_limit > 0):
-            raise ValueError(f"strain_limit must be finite and > 0, got {self.strain_limit!r}")
+        for name in ("strain_limit", "shape_penalty_weight"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be finite and > 0, got {value!r}")
         check_final_angle_reading(self.final_angle_reading)
 
     def as_dict(self) -> dict:
@@ -162,7 +171,8 @@ def check_result(result: SimulationResult, settings: FitnessSettings) -> Evaluat
         rejected = _reject("shape", "; ".join(reasons), measure, simulated=True)
         if not np.isfinite(fitness):
             return rejected
-        return rejected._replace(graded=min(fitness + measure, rejected.graded))
+        exact = fitness + settings.shape_penalty_weight * max(measure, 0.0)
+        return rejected._replace(graded=min(exact, rejected.graded))
     return Evaluation(fitness, OK, fitness, True)
 
 
