@@ -5,7 +5,7 @@ each of the GA with the paper's settings (Table 1: 500 individuals, up to 150 ge
 GA with the engineering default (60 individuals), and CMA-ES (2,500 evaluations, step for 10
 rods) followed by the least-squares refinement (the star at the end of its curve). Histories go
 to ``--out`` and are resumed if the benchmark is interrupted and started again; the figure and
-a Markdown table of the final values are written beside them.
+a Markdown table of the final values of every history in ``--out`` are written beside them.
 
     python benchmarks/optimizers.py [--targets hemisphere semi-ellipsoid] [--workers 2]
                                     [--out results/benchmarks/optimizers] [--plot-only]
@@ -48,36 +48,35 @@ def main(argv=None) -> None:
                         help="draw the figure from the histories in --out, run nothing")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    if args.plot_only:
-        paths = [args.out / f"{name}_{RUNS[label][0]}.nc" for name in args.targets
-                 for label in args.runs]
-        histories = [xr.load_dataset(p).assign_attrs(label=label)
-                     for p, label in zip(paths, args.runs * len(args.targets)) if p.exists()]
-        plot(histories, args.out)
-        return
-    histories, rows = [], []
-    for name in args.targets:
-        for label in args.runs:
-            stem, optimizer, kwargs = RUNS[label]
-            path = args.out / f"{name}_{stem}.nc"
-            print(f"== {name}: {label} -> {path}", flush=True)
-            outcome = run_design(paper_target(name), 5, optimizer, args.seed, args.workers,
-                                 out=path, progress=lambda r: print(progress_line(r), flush=True),
-                                 **kwargs)
-            history = xr.load_dataset(path)
-            history.attrs["label"] = label
-            histories.append(history)
-            rows.append({"target": name, "optimizer": label,
-                         "optimizer best": outcome.optimizer_fitness,
-                         "final fitness": outcome.fitness, "reason": outcome.reason,
-                         "generations": outcome.generations,
-                         "simulations": outcome.n_simulations,
-                         "wall time [s]": round(outcome.wall_time, 1),
-                         "stop": outcome.stop_reason})
-    table = pd.DataFrame(rows)
+    if not args.plot_only:
+        for name in args.targets:
+            for label in args.runs:
+                stem, optimizer, kwargs = RUNS[label]
+                path = args.out / f"{name}_{stem}.nc"
+                print(f"== {name}: {label} -> {path}", flush=True)
+                run_design(paper_target(name), 5, optimizer, args.seed, args.workers, out=path,
+                           progress=lambda r: print(progress_line(r), flush=True), **kwargs)
+    histories = [xr.load_dataset(path).assign_attrs(label=label)
+                 for name in args.targets for label in RUNS
+                 if (path := args.out / f"{name}_{RUNS[label][0]}.nc").exists()]
+    table = pd.DataFrame([summary_row(h) for h in histories])
     (args.out / "optimizers.md").write_text(table.to_markdown(index=False) + "\n")
     print(table.to_markdown(index=False))
     plot(histories, args.out)
+
+
+def summary_row(history: xr.Dataset) -> dict:
+    """One table row from a finished (or interrupted) history: best values, simulations
+    (search, refinement and final re-simulation), generations and the search's wall time (s)."""
+    finished = "final_fitness" in history
+    return {"target": history.attrs["target_name"], "optimizer": history.attrs["label"],
+            "optimizer best": float(history.best_fitness_so_far[-1]),
+            "final fitness": float(history.final_fitness) if finished else float("nan"),
+            "generations": history.sizes["generation"],
+            "simulations": int(history.total_simulations if finished
+                               else history.n_simulations[-1]),
+            "search wall time [s]": round(float(history.wall_time[-1]), 1),
+            "status": history.attrs.get("status", "")}
 
 
 def plot(histories, out: Path) -> None:

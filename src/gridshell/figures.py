@@ -224,7 +224,8 @@ def snapshots(ds: xr.Dataset, outs) -> list[Path]:
 
 def rod_study(datasets: Sequence[xr.Dataset], outs, reported: dict | None = None) -> list[Path]:
     """Fig. 15: footprints (top) and buckled shells over the target (bottom) for several rod
-    counts of one target; ``reported`` maps rod counts to the paper's fitness (text)."""
+    counts of one target; ``reported`` maps rod counts to the paper's fitness (text). A design
+    whose re-simulation fails a check (its ``fitness_check`` attribute) is marked not valid."""
     datasets = sorted(datasets, key=lambda d: int(d.attrs["rods_per_direction"]))
     k = len(datasets)
     fig = plt.figure(figsize=(3.3 * k, 6.5))
@@ -236,7 +237,9 @@ def rod_study(datasets: Sequence[xr.Dataset], outs, reported: dict | None = None
         ax3 = fig.add_subplot(2, k, k + i + 1, projection="3d")
         _draw_shell(ax3, ds, ds.positions.values, dataset_target(ds))
         paper = "" if not reported or rods not in reported else f" (paper {reported[rods]})"
-        ax3.set_title(f"fitness {float(ds.fitness):.3g}{paper}", fontsize=8)
+        check = ds.attrs.get("fitness_check", "ok")
+        verdict = "" if check == "ok" else "\nnot valid: " + check.split(":")[0]
+        ax3.set_title(f"fitness {float(ds.fitness):.3g}{paper}{verdict}", fontsize=8)
     fig.suptitle(f"{datasets[0].attrs['target_name']}: rod-count study")
     return save_figure(fig, outs)
 

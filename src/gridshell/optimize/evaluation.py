@@ -43,10 +43,10 @@ near the initial chromosome sink 2-5 cm below the ground while it strains 2.5 %)
   every feasible design works like a death penalty there: half of CMA-ES's samples near the
   optimum look infinitely bad. The weight trades that against time spent outside the limit: a
   design whose eq. (22) gains more than ``w`` per unit of excess ranks ahead of feasible ones.
-  Measured with CMA-ES, seed 0, 4 edges per cell: semi-ellipsoid 0.121 with the band alone,
-  0.055 with ``w = 1`` and 0.167 with ``w = 10`` (3,000 / 2,500 evaluations); 26-rod Gaussian (2
+  Measured with CMA-ES, seed 0, 4 edges per cell, 2,500 evaluations: semi-ellipsoid 0.121 with
+  the band alone, 0.059 with ``w = 1`` and 0.167 with ``w = 10``; 26-rod Gaussian (2
   edges per cell, 1,500 evaluations), whose initial chromosome strains 2.5 %: 0.080 with the
-  band, 0.230 with ``w = 1`` (first feasible design after 570 simulations) and 0.083 with
+  band, 0.230 with ``w = 1`` (first feasible design after 570 simulations) and 0.092 with
   ``w = 10``. The cap keeps badly failed shapes ahead of simulation failures.
 
 The history always stores ``+inf`` for infeasible designs, and the best design of a run is the
