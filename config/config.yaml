@@ -24,7 +24,7 @@ targets:
       - rods: [14, 18, 22, 26]             # 2 edges per cell: 26 rods cost 0.3 s per simulation, not 0.7 s
         search:
           fitness: {nodes_per_cell: 2}
-      - rods: [22, 26]                     # the first valid 26-rod design appears after ~1100
+      - rods: [22, 26]                     # the first valid 26-rod design appears after ~500
         search:
           cmaes: {max_evaluations: 1500}
       - rods: [26]                         # its initial chromosome strains 2.5 %: weigh the
