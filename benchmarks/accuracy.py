@@ -21,7 +21,7 @@ from pathlib import Path  # noqa: E402
 from gridshell.studies.accuracy import (AccuracyStudy, chosen_table, choose_default,  # noqa: E402
                                         pareto_table, run_accuracy_study,
                                         write_accuracy_study)
-from gridshell.targets import PAPER_TARGETS  # noqa: E402
+from gridshell.surfaces.targets import PAPER_TARGETS  # noqa: E402
 
 #: (max node distance in m, relative fitness error) pairs to show how the choice moves.
 SENSITIVITY = ((1e-3, 1e-2), (1e-3, 2e-2), (1e-3, 5e-2), (1e-3, float("inf")),

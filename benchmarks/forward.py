@@ -22,13 +22,13 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from gridshell.compare import node_distances  # noqa: E402
-from gridshell.design import paper_design  # noqa: E402
-from gridshell.model import CentrelineModel  # noqa: E402
-from gridshell.simulate import SimulationSettings, simulate  # noqa: E402
+from gridshell.simulation.comparison import node_distances  # noqa: E402
+from gridshell.design.design import paper_design  # noqa: E402
+from gridshell.mechanics.centreline import CentrelineModel  # noqa: E402
+from gridshell.simulation.simulate import SimulationSettings, simulate  # noqa: E402
 from gridshell.solvers.linalg import factor_symmetric  # noqa: E402
 from gridshell.solvers.objective import Potential  # noqa: E402
-from gridshell.symmetry import symmetric_dofmap, symmetry_group  # noqa: E402
+from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group  # noqa: E402
 
 RESOLUTIONS = (1, 2, 4, 8)
 

@@ -22,11 +22,11 @@ from pathlib import Path  # noqa: E402
 import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from gridshell.figures import optimizer_comparison  # noqa: E402
+from gridshell.reporting.figures import optimizer_comparison  # noqa: E402
 from gridshell.optimize.cmaes import CMAESSettings  # noqa: E402
 from gridshell.optimize.ga import GASettings  # noqa: E402
 from gridshell.optimize.run import DESIGN_SIGMA0, progress_line, run_design  # noqa: E402
-from gridshell.targets import paper_target  # noqa: E402
+from gridshell.surfaces.targets import paper_target  # noqa: E402
 
 #: label -> (file stem, optimizer, keyword arguments of run_design)
 RUNS = {

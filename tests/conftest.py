@@ -2,7 +2,7 @@
 
 import pytest
 
-from gridshell.design import paper_reference
+from gridshell.design.design import paper_reference
 
 
 @pytest.fixture(scope="session")

@@ -3,7 +3,7 @@ the 11 stencil DOFs [x0, theta0, x1, theta1, x2], and Richardson finite differen
 
 import numpy as np
 
-from gridshell.mechanics.frames import edge_tangents, reference_twist
+from gridshell.mechanics.energies.frames import edge_tangents, reference_twist
 
 EDGES = np.array([[0, 1], [1, 2]])
 PAIRS = np.array([[0, 1]])

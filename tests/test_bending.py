@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from gridshell.mechanics.bending import HAIRPIN_FLOOR, bend_batch, bend_element
+from gridshell.mechanics.energies.bending import HAIRPIN_FLOOR, bend_batch, bend_element
 
 EI = 2.3
 

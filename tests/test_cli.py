@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from gridshell import cli
-from gridshell.design import paper_reference
-from gridshell.initial_guess import initial_genes
-from gridshell.results import read_dataset
-from gridshell.targets import PAPER_TARGETS, paper_target
+from gridshell.design.design import paper_reference
+from gridshell.design.initial_guess import initial_genes
+from gridshell.io.datasets import read_dataset
+from gridshell.surfaces.targets import PAPER_TARGETS, paper_target
 
 HEMISPHERE = ",".join(str(g) for g in paper_reference()["table2_optimal_chromosomes"]["hemisphere"])
 

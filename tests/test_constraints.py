@@ -5,12 +5,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gridshell.constraints import ConstraintSettings, check_constraints, check_gc7
-from gridshell.design import Design, paper_design
-from gridshell.genes import decode
-from gridshell.initial_guess import initial_genes
-from gridshell.reachability import check_reachability
-from gridshell.targets import paper_target
+from gridshell.design.constraints import ConstraintSettings, check_constraints, check_gc7
+from gridshell.design.design import Design, paper_design
+from gridshell.design.genes import decode
+from gridshell.design.initial_guess import initial_genes
+from gridshell.design.reachability import check_reachability
+from gridshell.surfaces.targets import paper_target
 
 
 def _quarter(name):

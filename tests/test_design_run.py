@@ -7,16 +7,16 @@ import pytest
 
 import gridshell.optimize.refine as refine_module
 from gridshell import cli
-from gridshell.constraints import ConstraintSettings
-from gridshell.design import Design, paper_design
+from gridshell.design.constraints import ConstraintSettings
+from gridshell.design.design import Design, paper_design
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessEvaluator, FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import best_path, read_history
 from gridshell.optimize.refine import RefineSettings, refine, shape_residual
 from gridshell.optimize.run import gene_bounds, rod_scaled_sigma0, run_design
-from gridshell.results import read_dataset
-from gridshell.simulate import SimulationSettings, simulate
+from gridshell.io.datasets import read_dataset
+from gridshell.simulation.simulate import SimulationSettings, simulate
 
 FITNESS = FitnessSettings(simulation=SimulationSettings(nodes_per_cell=2))
 TABLE2 = paper_design("hemisphere")

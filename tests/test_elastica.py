@@ -5,9 +5,9 @@ import pytest
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
-from gridshell.network import single_rod_network
-from gridshell.section import Section
-from gridshell.simulate import SimulationSettings, simulate_network
+from gridshell.mechanics.network import single_rod_network
+from gridshell.mechanics.section import Section
+from gridshell.simulation.simulate import SimulationSettings, simulate_network
 
 
 def elastica_height(ratio: float) -> float:

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import gridshell.optimize.evaluation as evaluation
-from gridshell.design import paper_design
+from gridshell.design.design import paper_design
 from gridshell.optimize.evaluation import STAGE_PENALTY, FitnessEvaluator, FitnessSettings
-from gridshell.simulate import SimulationSettings, simulate
+from gridshell.simulation.simulate import SimulationSettings, simulate
 
 FAST = SimulationSettings(nodes_per_cell=2)
 TABLE2 = paper_design("hemisphere")

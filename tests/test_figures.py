@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from gridshell import figures, tables
-from gridshell.design import Design
-from gridshell.initial_guess import initial_genes
+from gridshell.reporting import figures, tables
+from gridshell.design.design import Design
+from gridshell.design.initial_guess import initial_genes
 from gridshell.optimize.history import GenerationRecord, History, final_variables
-from gridshell.results import simulation_dataset
-from gridshell.simulate import SimulationSettings, simulate
-from gridshell.targets import paper_target
+from gridshell.io.datasets import simulation_dataset
+from gridshell.simulation.simulate import SimulationSettings, simulate
+from gridshell.surfaces.targets import paper_target
 
 
 def _simulated(name: str, n: int = 5):

@@ -5,7 +5,7 @@ import pickle
 import numpy as np
 import pytest
 
-from gridshell.formula import FormulaError, parse_height_formula
+from gridshell.surfaces.formula import FormulaError, parse_height_formula
 
 EXAMPLE = "0.3*cos(pi*x/1.2)*cos(pi*y/0.8)"
 

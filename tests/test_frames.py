@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from gridshell.mechanics.frames import (
+from gridshell.mechanics.energies.frames import (
     curvature_binormal,
     edge_tangents,
     initial_frames,

@@ -4,16 +4,16 @@ Fig. 9 scene."""
 import numpy as np
 import pytest
 
-from gridshell.compare import node_distances
-from gridshell.design import paper_design
-from gridshell.full_model import FullModel
-from gridshell.mechanics.spring import ZERO_REST_LENGTH, spring_batch, spring_constants
-from gridshell.model import CentrelineModel, SpringJoints
-from gridshell.network import gridshell_network
-from gridshell.section import Section
-from gridshell.simulate import SimulationSettings, simulate, simulate_network
+from gridshell.simulation.comparison import node_distances
+from gridshell.design.design import paper_design
+from gridshell.mechanics.full import FullModel
+from gridshell.mechanics.energies.spring import ZERO_REST_LENGTH, spring_batch, spring_constants
+from gridshell.mechanics.centreline import CentrelineModel, SpringJoints
+from gridshell.mechanics.network import gridshell_network
+from gridshell.mechanics.section import Section
+from gridshell.simulation.simulate import SimulationSettings, simulate, simulate_network
 from gridshell.solvers.dynamic import DynamicSettings
-from gridshell.studies.solvers import scene_layout, scene_network, shape_distance
+from gridshell.studies.joint_methods import scene_layout, scene_network, shape_distance
 
 SECTION = Section()
 EI = SECTION.EI[0]

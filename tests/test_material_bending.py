@@ -8,13 +8,13 @@ the implicit solver evaluates it within a step.
 import numpy as np
 import pytest
 
-from gridshell.mechanics.frames import (
+from gridshell.mechanics.energies.frames import (
     curvature_binormal,
     edge_tangents,
     initial_frames,
     transport_frames,
 )
-from gridshell.mechanics.material_bending import material_bend_batch, material_bend_element
+from gridshell.mechanics.energies.material_bending import material_bend_batch, material_bend_element
 
 from stencils import random_polyline, EDGES, PAIRS, fd_gradient_hessian, pack, random_stencil, rel, unit, unpack
 

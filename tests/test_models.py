@@ -4,12 +4,12 @@ reduction against the full model with twist."""
 import numpy as np
 import pytest
 
-from gridshell.design import paper_design
-from gridshell.full_model import FullModel
-from gridshell.model import CentrelineModel
-from gridshell.network import gridshell_network
-from gridshell.section import Section
-from gridshell.simulate import SimulationSettings, force_tolerance, simulate
+from gridshell.design.design import paper_design
+from gridshell.mechanics.full import FullModel
+from gridshell.mechanics.centreline import CentrelineModel
+from gridshell.mechanics.network import gridshell_network
+from gridshell.mechanics.section import Section
+from gridshell.simulation.simulate import SimulationSettings, force_tolerance, simulate
 from gridshell.solvers.newton import NewtonSettings
 from gridshell.solvers.objective import Potential
 from gridshell.solvers.static import StaticSettings, solve_static

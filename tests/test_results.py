@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from gridshell.design import paper_design
-from gridshell.results import (read_dataset, result_summary, simulation_dataset, to_json,
+from gridshell.design.design import paper_design
+from gridshell.io.datasets import (read_dataset, result_summary, simulation_dataset, to_json,
                                write_dataset)
-from gridshell.simulate import SimulationSettings, simulate
-from gridshell.stability import StabilityCertificate
+from gridshell.simulation.simulate import SimulationSettings, simulate
+from gridshell.solvers.stability import StabilityCertificate
 
 SETTINGS = SimulationSettings(nodes_per_cell=2, snapshots=(0.0, 0.5, 1.0),
                               smallest_eigenvalue=True)

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from gridshell.design import Design, paper_design
-from gridshell.initial_guess import initial_genes
-from gridshell.section import Section
-from gridshell.simulate import Imperfection, SimulationSettings, simulate
+from gridshell.design.design import Design, paper_design
+from gridshell.design.initial_guess import initial_genes
+from gridshell.mechanics.section import Section
+from gridshell.simulation.simulate import Imperfection, SimulationSettings, simulate
 from gridshell.solvers.dynamic import DynamicSettings
-from gridshell.targets import paper_target, target_from_config
+from gridshell.surfaces.targets import paper_target, target_from_config
 
 
 def assert_clean(result):

@@ -23,16 +23,16 @@ from typing import Callable
 import numpy as np
 import pytest
 
-from gridshell.constraints import ConstraintSettings
-from gridshell.design import Design, paper_design
-from gridshell.equilibria import (find_equilibria, find_equilibria_network, imperfection_trials,
+from gridshell.design.constraints import ConstraintSettings
+from gridshell.design.design import Design, paper_design
+from gridshell.simulation.equilibria import (find_equilibria, find_equilibria_network, imperfection_trials,
                                   total_energy)
-from gridshell.initial_guess import initial_genes
-from gridshell.network import gridshell_network
-from gridshell.section import Section
-from gridshell.simulate import Imperfection, SimulationSettings, simulate, simulate_network
+from gridshell.design.initial_guess import initial_genes
+from gridshell.mechanics.network import gridshell_network
+from gridshell.mechanics.section import Section
+from gridshell.simulation.simulate import Imperfection, SimulationSettings, simulate, simulate_network
 from gridshell.solvers.dynamic import DynamicSettings
-from gridshell.targets import paper_target, target_from_config
+from gridshell.surfaces.targets import paper_target, target_from_config
 
 COMBOS = {
     "static-shared": {"solver": "static"},
@@ -309,7 +309,7 @@ def test_same_equilibrium_needs_both_energy_and_shape_within_tolerance(hemispher
 def test_fig9_scene_is_multistable_with_the_static_solver():
     """Fig. 9 scene (4 edges per cell): the upward bias selects the symmetric dome (523.7 J); the
     unbiased run leaves the flat saddle for a lower, asymmetric one (503.9 J), both stable."""
-    from gridshell.studies.solvers import scene_network
+    from gridshell.studies.joint_methods import scene_network
     search = find_equilibria_network(scene_network(4, "shared"), SimulationSettings(),
                                      imperfections=0)
     energies = [round(eq.energy, 1) for eq in search.equilibria]

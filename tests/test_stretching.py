@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from gridshell.mechanics.stretching import axial_strain, stretch_batch, stretch_element
+from gridshell.mechanics.energies.stretching import axial_strain, stretch_batch, stretch_element
 
 EA = 3.7e4
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from gridshell.cli import main
-from gridshell.results import read_dataset
+from gridshell.io.datasets import read_dataset
 from gridshell.studies.accuracy import (DEFAULT_SETTING, FAILED, OK, STATUSES, AccuracyStudy,
                                         Setting, annotate, chosen_table, choose_default,
                                         fit_power_law, pareto_front, pareto_table,

@@ -5,7 +5,7 @@ from pathlib import Path
 import yaml
 from snakemake.utils import validate
 
-from gridshell import study
+from gridshell.pipeline import study
 
 ROOT = Path(__file__).resolve().parents[1]
 

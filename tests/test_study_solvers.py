@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from gridshell.cli import main
-from gridshell.results import read_dataset
-from gridshell.studies.solvers import (FAILED, OUTCOMES, WRONG, SolverStudy, plot_solver_study,
+from gridshell.io.datasets import read_dataset
+from gridshell.studies.joint_methods import (FAILED, OUTCOMES, WRONG, SolverStudy, plot_solver_study,
                                        study_table)
 
 

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from gridshell.design import paper_design
-from gridshell.model import CentrelineModel
-from gridshell.network import gridshell_network
-from gridshell.section import Section
-from gridshell.simulate import SimulationSettings, simulate
-from gridshell.symmetry import symmetric_dofmap, symmetry_group
+from gridshell.design.design import paper_design
+from gridshell.mechanics.centreline import CentrelineModel
+from gridshell.mechanics.network import gridshell_network
+from gridshell.mechanics.section import Section
+from gridshell.simulation.simulate import SimulationSettings, simulate
+from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
 
 
 @pytest.mark.parametrize("name, order", [("hemisphere", 8), ("gaussian", 8),

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gridshell.design import paper_design, paper_reference
-from gridshell.simulate import simulate
+from gridshell.design.design import paper_design, paper_reference
+from gridshell.simulation.simulate import simulate
 
 FIXTURE = Path(__file__).parent / "data" / "table2.json"
 CASES = [("hemisphere", "polar"), ("paraboloid", "polar"), ("gaussian", "polar"),

@@ -8,8 +8,8 @@ import pytest
 from scipy import integrate, special
 from scipy.spatial import cKDTree
 
-from gridshell.formula import FormulaError
-from gridshell.targets import (
+from gridshell.surfaces.formula import FormulaError
+from gridshell.surfaces.targets import (
     PAPER_TARGETS,
     Target,
     formula_target,

@@ -8,15 +8,15 @@ incrementally from its base value, exactly as the implicit solver does within a 
 import numpy as np
 import pytest
 
-from gridshell.mechanics.frames import (
+from gridshell.mechanics.energies.frames import (
     curvature_binormal,
     edge_tangents,
     initial_frames,
     reference_twist,
     transport_frames,
 )
-from gridshell.mechanics.material_bending import material_bend_element
-from gridshell.mechanics.twisting import twist_batch, twist_element
+from gridshell.mechanics.energies.material_bending import material_bend_element
+from gridshell.mechanics.energies.twisting import twist_batch, twist_element
 
 from stencils import random_polyline, EDGES, PAIRS, fd_gradient_hessian, pack, random_stencil, rel, unpack
 

@@ -1,5 +1,5 @@
 """``python -m gridshell``: the command line interface."""
 
-from .cli import main
+from gridshell.cli import main
 
 raise SystemExit(main())

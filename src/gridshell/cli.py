@@ -14,20 +14,20 @@ from pathlib import Path
 
 import pandas as pd
 
-from .design import Design, paper_design, paper_reference
-from .genes import rods_per_direction
-from .initial_guess import initial_genes
-from .layout import FINAL_ANGLE_READINGS
-from .optimize.cmaes import CMAESSettings
-from .optimize.evaluation import FitnessSettings
-from .optimize.ga import GASettings
-from .optimize.history import best_path
-from .optimize.run import (DESIGN_SIGMA0, OPTIMIZERS, design_summary, progress_line,
+from gridshell.design.design import Design, paper_design, paper_reference
+from gridshell.design.genes import rods_per_direction
+from gridshell.design.initial_guess import initial_genes
+from gridshell.design.layout import FINAL_ANGLE_READINGS
+from gridshell.optimize.cmaes import CMAESSettings
+from gridshell.optimize.evaluation import FitnessSettings
+from gridshell.optimize.ga import GASettings
+from gridshell.optimize.history import best_path
+from gridshell.optimize.run import (DESIGN_SIGMA0, OPTIMIZERS, design_summary, progress_line,
                            run_design)
-from .results import flag_text, result_summary, simulation_dataset, write_dataset
-from .simulate import MODELS, SOLVERS, SimulationSettings, simulate
-from .studies.solvers import SolverStudy, run_solver_study, study_table, write_solver_study
-from .targets import PAPER_TARGETS, paper_target
+from gridshell.io.datasets import flag_text, result_summary, simulation_dataset, write_dataset
+from gridshell.simulation.simulate import MODELS, SOLVERS, SimulationSettings, simulate
+from gridshell.studies.joint_methods import SolverStudy, run_solver_study, study_table, write_solver_study
+from gridshell.surfaces.targets import PAPER_TARGETS, paper_target
 
 DEFAULT_RODS = 10
 PROFILES = ("default", "paper")
@@ -141,12 +141,12 @@ def cmd_simulate(args) -> int:
     if args.imperfections is None:
         result = simulate(design, settings)
     else:                    # the default run, then re-runs under other imperfections
-        from .equilibria import find_equilibria
+        from gridshell.simulation.equilibria import find_equilibria
         search = find_equilibria(design, settings, args.imperfections, args.seed or 0)
         result = search.default
     ds = simulation_dataset(result, design, settings)
     if search is not None:
-        from .results import to_json
+        from gridshell.io.datasets import to_json
         ds.attrs["equilibria"] = to_json(search.records())
     written = write_dataset(ds, args.out) if args.out else None
     print(result_summary(ds))
@@ -290,7 +290,7 @@ def _study_solvers(args) -> int:
 
 def _study_accuracy(args) -> int:
     """Speed against accuracy of one forward solve: run, write dataset, figures and tables."""
-    from .studies.accuracy import (AccuracyStudy, chosen_table, pareto_table,
+    from gridshell.studies.accuracy import (AccuracyStudy, chosen_table, pareto_table,
                                    run_accuracy_study, write_accuracy_study)
 
     targets = tuple(args.targets) if args.targets else None

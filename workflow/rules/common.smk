@@ -1,6 +1,6 @@
 """Config checks and the lists of outputs derived from the config."""
 
-from gridshell import study
+from gridshell.pipeline import study
 
 
 try:

@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from gridshell import study
+from gridshell.pipeline import study
 from gridshell.studies.accuracy import AccuracyStudy, run_accuracy_study, write_accuracy_study
 
 with study.logged(snakemake.log[0]):

@@ -1,7 +1,8 @@
 """Per-design figures: fitness history, footprint, shell, rod profiles, buckling sequence."""
 
-from gridshell import figures, study
-from gridshell.results import read_dataset
+from gridshell.reporting import figures
+from gridshell.pipeline import study
+from gridshell.io.datasets import read_dataset
 
 with study.logged(snakemake.log[0]):
     out = snakemake.output

@@ -1,6 +1,6 @@
 """Inverse design of one target × rod count × optimizer × seed (resumable)."""
 
-from gridshell import study
+from gridshell.pipeline import study
 from gridshell.optimize.run import design_summary, progress_line
 
 # Simulation workers are spawned processes, which import this script again: only the

@@ -2,8 +2,8 @@
 
 from pathlib import Path
 
-from gridshell import study
-from gridshell.studies.solvers import SolverStudy, run_solver_study, write_solver_study
+from gridshell.pipeline import study
+from gridshell.studies.joint_methods import SolverStudy, run_solver_study, write_solver_study
 
 # Workers are spawned processes that import this script again (see inverse_design.py).
 if __name__ == "__main__":

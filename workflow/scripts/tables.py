@@ -1,7 +1,8 @@
 """Table 2 (best genes) and the summary of every run."""
 
-from gridshell import study, tables
-from gridshell.results import read_dataset
+from gridshell.pipeline import study
+from gridshell.reporting import tables
+from gridshell.io.datasets import read_dataset
 
 with study.logged(snakemake.log[0]):
     inp, out = snakemake.input, snakemake.output

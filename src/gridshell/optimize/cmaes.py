@@ -42,7 +42,7 @@ from dataclasses import asdict, dataclass
 import cma
 import numpy as np
 
-from .protocol import (AskTellOptimiser, is_int, validate_bounds, validate_initial,
+from gridshell.optimize.protocol import (AskTellOptimiser, is_int, validate_bounds, validate_initial,
                        validate_scores, validate_seed)
 
 RESTART_FROM = ("best", "initial")

@@ -4,10 +4,10 @@ Checks, in order; the first one that fails gives ``+inf`` and its reason:
 
 1. the genes build a design (``ValueError`` from decoding or layout -> reason
    ``"invalid design: ..."``);
-2. GC1-GC6 (:meth:`gridshell.design.Design.constraints`), no simulation (the reason names the
+2. GC1-GC6 (:meth:`gridshell.design.design.Design.constraints`), no simulation (the reason names the
    first violation and how many more there are);
 3. reachability of the final rod ends without stretching, no simulation;
-4. the forward simulation (:func:`gridshell.simulate.simulate`) ran (a ``ValueError`` or
+4. the forward simulation (:func:`gridshell.simulation.simulate.simulate`) ran (a ``ValueError`` or
    ``ArithmeticError`` from building the rod network or solving -> ``"simulation failed:
    ..."``) and converged;
 5. its equilibrium is stable (when ``require_stable``);
@@ -21,7 +21,7 @@ reading) and the reason ``"ok"``.
 finite values) can use :meth:`FitnessEvaluator.graded_fitness`: feasible designs keep eq. (22);
 an infeasible one is graded by the check that failed (its stage) and a measure ``m >= 0`` of how
 badly: the summed GC1-GC6 violation amounts
-(:attr:`gridshell.constraints.ConstraintReport.total_amount`, m and rad), the
+(:attr:`gridshell.design.constraints.ConstraintReport.total_amount`, m and rad), the
 reachability excess ``worst_ratio - 1``, or, for a simulated shape that breaks GC7 or the strain
 limit (one stage, ``"shape"``), the strain excess ``max_strain / strain_limit - 1`` plus the
 ground depth in units of ``strain_limit * R_eq`` (``-z_min / (strain_limit R_eq)``: with the
@@ -70,11 +70,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gridshell.constraints import ConstraintSettings
-from gridshell.design import Design
-from gridshell.genes import check_rods_per_direction, gene_count
-from gridshell.layout import check_final_angle_reading
-from gridshell.simulate import SimulationResult, SimulationSettings, simulate
+from gridshell.design.constraints import ConstraintSettings
+from gridshell.design.design import Design
+from gridshell.design.genes import check_rods_per_direction, gene_count
+from gridshell.design.layout import check_final_angle_reading
+from gridshell.simulation.simulate import SimulationResult, SimulationSettings, simulate
 
 OK = "ok"
 
@@ -97,7 +97,7 @@ class FitnessSettings:
     material limit); ``require_stable``: reject unstable equilibria; ``constraints``: GC3/GC5
     bounds and thresholds; ``simulation``: forward-simulation settings;
     ``final_angle_reading``: how final angles map to boundary points
-    (:mod:`gridshell.layout`); ``graded``: tell the optimiser the finite graded values instead
+    (:mod:`gridshell.design.layout`); ``graded``: tell the optimiser the finite graded values instead
     of ``+inf`` for infeasible designs (histories always store ``+inf``); None chooses per
     optimiser (:func:`gridshell.optimize.run.run_design`: graded for CMA-ES, +inf for the GA as
     in the paper); ``shape_penalty_weight``: weight ``w > 0`` of the excess in the graded value

@@ -81,7 +81,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .protocol import (AskTellOptimiser, is_int, restore_generator, validate_bounds,
+from gridshell.optimize.protocol import (AskTellOptimiser, is_int, restore_generator, validate_bounds,
                        validate_initial, validate_scores, validate_seed)
 
 STALL_TESTS = ("average_change", "geometric_weighted")

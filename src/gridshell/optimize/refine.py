@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from gridshell.design import Design
+from gridshell.design.design import Design
 from gridshell.optimize.evaluation import (
     OK,
     Evaluation,
@@ -43,7 +43,7 @@ from gridshell.optimize.evaluation import (
     check_design,
     check_result,
 )
-from gridshell.simulate import SimulationResult, simulate
+from gridshell.simulation.simulate import SimulationResult, simulate
 
 LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
 

@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from gridshell.constraints import ConstraintSettings
-from gridshell.design import Design
-from gridshell.genes import check_rods_per_direction, gene_names, half_count
-from gridshell.initial_guess import initial_genes
+from gridshell.design.constraints import ConstraintSettings
+from gridshell.design.design import Design
+from gridshell.design.genes import check_rods_per_direction, gene_names, half_count
+from gridshell.design.initial_guess import initial_genes
 from gridshell.optimize.cmaes import CMAES, CMAESSettings
 from gridshell.optimize.evaluation import FitnessEvaluator, FitnessSettings
 from gridshell.optimize.ga import GASettings, GeneticAlgorithm
@@ -43,8 +43,8 @@ from gridshell.optimize.history import (
 )
 from gridshell.optimize.refine import RefineOutcome, RefineSettings
 from gridshell.optimize.refine import refine as refine_design
-from gridshell.results import simulation_dataset, to_json, write_dataset
-from gridshell.simulate import simulate
+from gridshell.io.datasets import simulation_dataset, to_json, write_dataset
+from gridshell.simulation.simulate import simulate
 
 OPTIMIZERS = {"ga": GeneticAlgorithm, "cmaes": CMAES}
 

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .newton import NewtonSettings, minimise
-from .objective import Inertia, Potential
-from .static import SolveOutcome
+from gridshell.solvers.newton import NewtonSettings, minimise
+from gridshell.solvers.objective import Inertia, Potential
+from gridshell.solvers.static import SolveOutcome
 
 BLOW_UP_FACTOR = 10.0
 """A node farther from the origin than this many times the flat structure's extent: blow-up."""

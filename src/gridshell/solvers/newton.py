@@ -16,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from .linalg import factor_symmetric, negative_curvature_direction, shifted, solve_pivoted
+from gridshell.solvers.linalg import factor_symmetric, negative_curvature_direction, shifted, solve_pivoted
 
 # (q_free, want_hessian) -> (merit, gradient on free DOFs, Hessian on free DOFs or None)
 Objective = Callable[[np.ndarray, bool], tuple[float, np.ndarray, object]]

@@ -15,8 +15,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .newton import NewtonSettings, minimise
-from .objective import Potential
+from gridshell.solvers.newton import NewtonSettings, minimise
+from gridshell.solvers.objective import Potential
 
 
 @dataclass(frozen=True)

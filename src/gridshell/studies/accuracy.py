@@ -1,16 +1,16 @@
 """Speed against accuracy of one forward solve, and its cost against the rod count.
 
-For each of the four Table 2 designs (:func:`gridshell.design.paper_design`) the knobs that
+For each of the four Table 2 designs (:func:`gridshell.design.design.paper_design`) the knobs that
 trade speed for accuracy are swept one at a time around the current default (static solver,
 centreline model, shared-node joints, ``nodes_per_cell`` 4, ``force_rtol`` 1e-7): edges per
 grid cell, Newton force tolerance, the static continuation (first step, growth), the joint
 method, the model and the dynamic solver with its time step; plus a ``nodes_per_cell`` x
 ``force_rtol`` grid for the static solver. Every run is timed (median wall and CPU time of a
-few repeats of :func:`gridshell.simulate.simulate`, network construction included, after a
+few repeats of :func:`gridshell.simulation.simulate.simulate`, network construction included, after a
 numba warm-up) and compared with a fine, tightly converged static reference:
 
 - max and RMS node distance (m) at equal rest arc length, to the nearest mirror image of the
-  reference (:func:`gridshell.compare.mirror_node_distances`);
+  reference (:func:`gridshell.simulation.comparison.mirror_node_distances`);
 - fitness error |fitness - fitness_ref| of eq. (22), absolute and relative to fitness_ref.
 
 Runs are *ok* (converged, stable equilibrium), *unstable* (converged to an equilibrium the
@@ -45,19 +45,19 @@ from matplotlib.lines import Line2D
 
 import gridshell
 
-from ..compare import mirror_node_distances
-from ..design import Design, paper_design
-from ..genes import check_rods_per_direction
-from ..initial_guess import initial_genes
-from ..optimize.evaluation import FitnessSettings
-from ..figures import save_figure
-from ..results import cf_variable, fitness_units, to_json, write_dataset
-from ..simulate import SimulationResult, SimulationSettings, simulate
-from ..solvers.dynamic import DynamicSettings
-from ..solvers.static import StaticSettings
-from ..symmetry import symmetry_group
-from ..tables import write_table
-from ..targets import PAPER_TARGETS, paper_target
+from gridshell.simulation.comparison import mirror_node_distances
+from gridshell.design.design import Design, paper_design
+from gridshell.design.genes import check_rods_per_direction
+from gridshell.design.initial_guess import initial_genes
+from gridshell.optimize.evaluation import FitnessSettings
+from gridshell.reporting.figures import save_figure
+from gridshell.io.datasets import cf_variable, fitness_units, to_json, write_dataset
+from gridshell.simulation.simulate import SimulationResult, SimulationSettings, simulate
+from gridshell.solvers.dynamic import DynamicSettings
+from gridshell.solvers.static import StaticSettings
+from gridshell.mechanics.symmetry import symmetry_group
+from gridshell.reporting.tables import write_table
+from gridshell.surfaces.targets import PAPER_TARGETS, paper_target
 
 STATUSES = ("ok", "unstable", "failed")
 OK, UNSTABLE, FAILED = range(3)
@@ -89,7 +89,7 @@ class Setting:
     dt: float = DynamicSettings.dt
 
     def simulation_settings(self) -> SimulationSettings:
-        """The :class:`~gridshell.simulate.SimulationSettings` of this point."""
+        """The :class:`~gridshell.simulation.simulate.SimulationSettings` of this point."""
         return SimulationSettings(
             solver=self.solver, model=self.model, joint=self.joint,
             nodes_per_cell=self.nodes_per_cell, force_rtol=self.force_rtol,

@@ -1,7 +1,7 @@
 """Twisting energy of discrete elastic rods (paper eqs. 11-12).
 
 At an interior node with edges e0 = x1 - x0, e1 = x2 - x1, twist angles theta0, theta1 [rad]
-and reference twist m [rad] (see :mod:`gridshell.mechanics.frames`):
+and reference twist m [rad] (see :mod:`gridshell.mechanics.energies.frames`):
 
     tau = theta1 - theta0 + m,   E = 1/2 GJ (tau - tau_bar)^2 / lv
 
@@ -32,7 +32,7 @@ float (uniform rod) or an (s,) array (one value per stencil).
 import numpy as np
 from numba import njit
 
-from .frames import (HAIRPIN_FLOOR, LENGTH_FLOOR, add_skew, combo, cross, dot, edge_vector,
+from gridshell.mechanics.energies.frames import (HAIRPIN_FLOOR, LENGTH_FLOOR, add_skew, combo, cross, dot, edge_vector,
                      per_stencil, scaled, stencil_from_edges, unit)
 
 
@@ -110,7 +110,7 @@ def twist_batch(X, theta, triplets, edge_pairs, ref_twist, voronoi, GJ, twist_ba
     triplet[1] -> triplet[2]; ref_twist: (s,) reference twists [rad] on the current frames;
     voronoi: (s,) rest Voronoi lengths [m]; GJ: float or (s,) [N m^2]; twist_bar: (s,) rest
     twists [rad]. Row k is ordered [x_a, theta_i, x_b, theta_j, x_c] as in
-    :func:`gridshell.mechanics.material_bending.material_bend_batch`. With want_hessian False,
+    :func:`gridshell.mechanics.energies.material_bending.material_bend_batch`. With want_hessian False,
     hessians has shape (0, 11, 11).
     """
     s = triplets.shape[0]

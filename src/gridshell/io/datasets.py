@@ -1,6 +1,6 @@
 """The result dataset of a forward simulation: one schema, CF attributes, atomic netCDF files.
 
-:func:`simulation_dataset` turns a :class:`~gridshell.simulate.SimulationResult` into an
+:func:`simulation_dataset` turns a :class:`~gridshell.simulation.simulate.SimulationResult` into an
 ``xarray.Dataset`` in SI units. Every variable and coordinate carries ``units`` and
 ``long_name``; flags are 0/1 integers and structured metadata (target parameters, settings,
 merged ends) are JSON strings, because netCDF attributes cannot hold bools, None or dicts.

@@ -1,7 +1,7 @@
 """Bending through the material curvatures of discrete elastic rods (paper eqs. 7-10).
 
 At an interior node with edges e0 = x1 - x0, e1 = x2 - x1 and material directors m1^j, m2^j
-of edge j (see :mod:`gridshell.mechanics.frames`):
+of edge j (see :mod:`gridshell.mechanics.energies.frames`):
 
     kappa1 = 1/2 (m2^0 + m2^1) . kappa_b,   kappa2 = -1/2 (m1^0 + m1^1) . kappa_b
     E = 1/2 [EI1 (kappa1 - kappa1_bar)^2 + EI2 (kappa2 - kappa2_bar)^2] / lv
@@ -27,7 +27,7 @@ be floats (uniform rod) or (s,) arrays (one value per stencil).
 import numpy as np
 from numba import njit
 
-from .frames import (LENGTH_FLOOR, add_binormal_hessian_dot, binormal_kinematics, combo, cross,
+from gridshell.mechanics.energies.frames import (LENGTH_FLOOR, add_binormal_hessian_dot, binormal_kinematics, combo, cross,
                      dot, edge_vector, per_stencil, stencil_from_edges, unit, vec)
 
 

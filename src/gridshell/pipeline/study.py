@@ -20,19 +20,19 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from gridshell.constraints import ConstraintSettings
-from gridshell.design import Design, paper_design
-from gridshell.genes import rods_per_direction
-from gridshell.initial_guess import initial_genes
+from gridshell.design.constraints import ConstraintSettings
+from gridshell.design.design import Design, paper_design
+from gridshell.design.genes import rods_per_direction
+from gridshell.design.initial_guess import initial_genes
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings, check_design, check_result
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import best_path
 from gridshell.optimize.refine import RefineSettings
 from gridshell.optimize.run import OPTIMIZERS, DesignOutcome, run_design
-from gridshell.results import simulation_dataset, to_json
-from gridshell.simulate import SimulationSettings, simulate
-from gridshell.targets import PAPER_TARGETS, Target, paper_target, target_from_config
+from gridshell.io.datasets import simulation_dataset, to_json
+from gridshell.simulation.simulate import SimulationSettings, simulate
+from gridshell.surfaces.targets import PAPER_TARGETS, Target, paper_target, target_from_config
 
 
 class ConfigError(ValueError):

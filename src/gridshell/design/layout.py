@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .genes import QuarterGeometry
+from gridshell.design.genes import QuarterGeometry
 
 FINAL_ANGLE_READINGS = ("polar", "parametric")
 

@@ -1,7 +1,7 @@
 """Figures of the study in the style of the paper (matplotlib, Agg backend).
 
 Every function takes datasets (a design history of :mod:`gridshell.optimize.history`, a
-simulation dataset of :mod:`gridshell.results`) and one or more output paths; the format
+simulation dataset of :mod:`gridshell.io.datasets`) and one or more output paths; the format
 follows each path's suffix (``.png`` raster at 200 dpi, ``.pdf`` vector). Nothing is simulated
 here: the target surface drawn under a shell is rebuilt from the dataset's attributes.
 Lengths are plotted in m.
@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from gridshell.targets import Target, target_from_config  # noqa: E402
+from gridshell.surfaces.targets import Target, target_from_config  # noqa: E402
 
 DPI = 200
 TARGET_COLOR = "tab:orange"

@@ -7,7 +7,7 @@ equilibrium of the energy restricted to symmetric configurations: Newton can wor
 representative node per orbit (with the components its mirrors leave free), which cuts the
 unknowns 4- or 8-fold and the factorisation cost even more. The restriction cannot see
 asymmetric modes, so stability is certified on the full Hessian (see
-:meth:`gridshell.model._RodModel.free_hessian`). Positions only: the centreline model.
+:meth:`gridshell.mechanics.centreline._RodModel.free_hessian`). Positions only: the centreline model.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .dofmap import DofMap
-from .network import RodNetwork
+from gridshell.solvers.dofmap import DofMap
+from gridshell.mechanics.network import RodNetwork
 
 _SWAP = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 CANDIDATES = [np.diag([sx, sy, 1.0]) @ swap for swap in (np.eye(3), _SWAP)

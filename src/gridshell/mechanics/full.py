@@ -16,14 +16,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .assembly import scatter_gradient
-from .mechanics.frames import edge_tangents, initial_frames, reference_twist, transport_frames
-from .mechanics.material_bending import material_bend_batch
-from .mechanics.stretching import stretch_batch
-from .mechanics.twisting import twist_batch
-from .model import SpringJoints, _node_dofs, _RodModel
-from .network import RodNetwork
-from .section import Section
+from gridshell.solvers.assembly import scatter_gradient
+from gridshell.mechanics.energies.frames import edge_tangents, initial_frames, reference_twist, transport_frames
+from gridshell.mechanics.energies.material_bending import material_bend_batch
+from gridshell.mechanics.energies.stretching import stretch_batch
+from gridshell.mechanics.energies.twisting import twist_batch
+from gridshell.mechanics.centreline import SpringJoints, _node_dofs, _RodModel
+from gridshell.mechanics.network import RodNetwork
+from gridshell.mechanics.section import Section
 
 UP = np.array([0.0, 0.0, 1.0])   # m1 of the flat rods points up: EI1 bends them out of plane
 

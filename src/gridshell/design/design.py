@@ -9,10 +9,10 @@ from importlib import resources
 import numpy as np
 import yaml
 
-from .constraints import ConstraintReport, ConstraintSettings, check_constraints
-from .genes import QuarterGeometry, check_rods_per_direction, decode, gene_names
-from .layout import GridLayout, build_layout, check_final_angle_reading
-from .reachability import ReachabilityReport, check_reachability
+from gridshell.design.constraints import ConstraintReport, ConstraintSettings, check_constraints
+from gridshell.design.genes import QuarterGeometry, check_rods_per_direction, decode, gene_names
+from gridshell.design.layout import GridLayout, build_layout, check_final_angle_reading
+from gridshell.design.reachability import ReachabilityReport, check_reachability
 
 
 def paper_reference() -> dict:
@@ -26,7 +26,7 @@ class Design:
     """Genes of a gridshell with ``n`` rods per direction for ``target``.
 
     ``final_angle_reading`` chooses how final angles map to boundary points (see
-    :mod:`gridshell.layout`). Invalid rod counts or gene vectors raise ``ValueError``.
+    :mod:`gridshell.design.layout`). Invalid rod counts or gene vectors raise ``ValueError``.
     """
 
     target: object
@@ -66,7 +66,7 @@ class Design:
 
 def paper_design(target_name: str, final_angle_reading: str = "polar") -> Design:
     """The optimal 10-rod design of Table 2 for one of the paper's four targets."""
-    from .targets import paper_target
+    from gridshell.surfaces.targets import paper_target
 
     table = paper_reference()["table2_optimal_chromosomes"]
     target = paper_target(target_name)

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .network import RodNetwork
-from .symmetry import symmetry_group
+from gridshell.mechanics.network import RodNetwork
+from gridshell.mechanics.symmetry import symmetry_group
 
 
 def _rest_arclength(network: RodNetwork, nodes: np.ndarray) -> np.ndarray:
@@ -41,7 +41,7 @@ def mirror_node_distances(net_a: RodNetwork, pos_a: np.ndarray, net_b: RodNetwor
     """:func:`node_distances` (m) from shape a to the mirror image of shape b that is nearest
     (smallest largest distance).
 
-    The mirrors are those of ``net_b`` (:func:`gridshell.symmetry.symmetry_group`, or ``group``
+    The mirrors are those of ``net_b`` (:func:`gridshell.mechanics.symmetry.symmetry_group`, or ``group``
     if given, to reuse it): a symmetric grid may buckle into any of several equivalent twins, and
     they count as the same shape.
     """

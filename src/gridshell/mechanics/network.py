@@ -11,7 +11,7 @@ is listed in :attr:`RodNetwork.merged_ends`.
 
 With ``joint="spring"`` (the spring methods of section 3.2) each crossing is instead TWO
 coincident nodes, one on each rod, listed in :attr:`RodNetwork.spring_pairs`; the rods then
-share no node and are joined only by the spring energy of :mod:`gridshell.mechanics.spring`.
+share no node and are joined only by the spring energy of :mod:`gridshell.mechanics.energies.spring`.
 
 Only the first and last node of each rod are prescribed (moved from the footprint onto the final
 boundary); all other positions are free. Lengths in metres.
@@ -25,7 +25,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from .layout import GridLayout
+from gridshell.design.layout import GridLayout
 
 NETWORK_JOINTS = ("shared", "spring")
 

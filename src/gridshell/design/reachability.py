@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .layout import GridLayout
+from gridshell.design.layout import GridLayout
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.sparse import issparse
 from scipy.sparse.linalg import ArpackNoConvergence, eigsh
 
-from .solvers.linalg import factor_symmetric
+from gridshell.solvers.linalg import factor_symmetric
 
 DENSE_LIMIT = 6000
 

@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .assembly import DofAssembler, scatter_gradient
-from .dofmap import DofMap
-from .mechanics.bending import bend_batch
-from .mechanics.spring import spring_batch, spring_constants
-from .mechanics.stretching import stretch_batch
-from .network import RodNetwork
-from .section import Section
+from gridshell.solvers.assembly import DofAssembler, scatter_gradient
+from gridshell.solvers.dofmap import DofMap
+from gridshell.mechanics.energies.bending import bend_batch
+from gridshell.mechanics.energies.spring import spring_batch, spring_constants
+from gridshell.mechanics.energies.stretching import stretch_batch
+from gridshell.mechanics.network import RodNetwork
+from gridshell.mechanics.section import Section
 
 
 def _node_dofs(nodes: np.ndarray) -> np.ndarray:
@@ -40,7 +40,7 @@ class SpringJoints:
     """Springs joining the node pairs ``network.spring_pairs``, as one energy term.
 
     ``k_s`` is the spring constant in N (``c * EI`` for "k_s = c EI", see
-    :mod:`gridshell.mechanics.spring`); each pair's stiffness is k_s / 1e-6 m for coincident
+    :mod:`gridshell.mechanics.energies.spring`); each pair's stiffness is k_s / 1e-6 m for coincident
     nodes. A model holding it treats the springs implicitly; the dynamic solver can instead
     apply :meth:`force` of the previous step (explicit springs).
     """

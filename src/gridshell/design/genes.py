@@ -74,7 +74,7 @@ class QuarterGeometry:
 
     Arrays have length ``h``; index 0 is rod x1 (resp. y1). ``R_*`` in m, angles in rad.
     GC1 and GC2 hold for geometries made by :func:`decode`; geometries given explicitly (e.g.
-    read from a file) may violate them, which :mod:`gridshell.constraints` reports.
+    read from a file) may violate them, which :mod:`gridshell.design.constraints` reports.
     """
 
     R_x: np.ndarray

@@ -22,7 +22,7 @@ import sympy
 import yaml
 from scipy.spatial import cKDTree
 
-from gridshell.formula import X, Y, HeightFormula, lambdify_stack, parse_height_formula
+from gridshell.surfaces.formula import X, Y, HeightFormula, lambdify_stack, parse_height_formula
 
 PAPER_TARGETS = ("hemisphere", "paraboloid", "gaussian", "semi-ellipsoid")
 KINDS = PAPER_TARGETS + ("formula",)

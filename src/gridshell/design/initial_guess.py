@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .genes import QuarterGeometry, encode, half_count
-from .layout import final_angle_of_direction
+from gridshell.design.genes import QuarterGeometry, encode, half_count
+from gridshell.design.layout import final_angle_of_direction
 
 
 def initial_quarter(semi_axes: tuple[float, float], n: int, boundary: tuple[float, float],

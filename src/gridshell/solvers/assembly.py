@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse import csc_matrix
 
-from .dofmap import DofMap
-from .solvers.linalg import DENSE_LIMIT
+from gridshell.solvers.dofmap import DofMap
+from gridshell.solvers.linalg import DENSE_LIMIT
 
 
 class DofAssembler:

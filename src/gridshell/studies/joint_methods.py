@@ -1,7 +1,7 @@
 """Paper Fig. 9 (section 5.1): which joint method reaches the right shell, and how fast.
 
 Scene: a flat circular gridshell of radius 0.5 m with 5 + 5 equally spaced rods (E = 1 GPa,
-r = 1 cm, the default :class:`~gridshell.section.Section`) whose ends move at 0.01 m/s onto a
+r = 1 cm, the default :class:`~gridshell.mechanics.section.Section`) whose ends move at 0.01 m/s onto a
 circle of radius 0.4 m (actuation 0.1 m / 0.01 m/s = 10 s), run for 12 s with the dynamic
 solver at a FIXED time step (``max_dt_cuts=0``: a failing step is a failure). The grid is
 joint method x k_s (multiples of EI) x dt x discretisation. The shared-node (mapping) method
@@ -14,7 +14,7 @@ decides which branch is followed, not the accuracy of the end state (the shared-
 smallest time step lands within 1e-7 m of it; the dataset shows it). Outcomes:
 
 - *correct*: converged, and the largest node distance (per rod, at equal rest arc length,
-  :func:`gridshell.compare.node_distances`) to the reference or to one of its mirror images is
+  :func:`gridshell.simulation.comparison.node_distances`) to the reference or to one of its mirror images is
   at most ``tolerance`` (1 mm);
 - *wrong*: converged farther away;
 - *failed*: no convergence, blow-up (explicit springs) or a non-finite state.
@@ -44,16 +44,16 @@ from matplotlib.patches import Patch
 
 import gridshell
 
-from ..compare import mirror_node_distances
-from ..design import paper_reference
-from ..initial_guess import initial_quarter
-from ..layout import GridLayout, build_layout
-from ..network import RodNetwork, gridshell_network
-from ..figures import save_figure
-from ..results import cf_variable, to_json, write_dataset
-from ..section import Section
-from ..simulate import JOINTS, SimulationResult, SimulationSettings, simulate_network
-from ..solvers.dynamic import DynamicSettings
+from gridshell.simulation.comparison import mirror_node_distances
+from gridshell.design.design import paper_reference
+from gridshell.design.initial_guess import initial_quarter
+from gridshell.design.layout import GridLayout, build_layout
+from gridshell.mechanics.network import RodNetwork, gridshell_network
+from gridshell.reporting.figures import save_figure
+from gridshell.io.datasets import cf_variable, to_json, write_dataset
+from gridshell.mechanics.section import Section
+from gridshell.simulation.simulate import JOINTS, SimulationResult, SimulationSettings, simulate_network
+from gridshell.solvers.dynamic import DynamicSettings
 
 FOOTPRINT_RADIUS = 0.5      # m
 BOUNDARY_RADIUS = 0.4       # m

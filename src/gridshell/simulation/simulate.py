@@ -2,7 +2,7 @@
 
 ``simulate(design, settings)`` builds the rod network (crossings as shared nodes, the mapping
 method, or as spring-joined node pairs, see ``SimulationSettings.joint``), picks the model
-(centreline when the scene allows, see :mod:`gridshell.model`), runs the chosen solver and
+(centreline when the scene allows, see :mod:`gridshell.mechanics.centreline`), runs the chosen solver and
 measures the result: strains, energy split, fitness (eq. 22 and node-to-surface distances),
 GC7 and a stability certificate of the final equilibrium. A failed solve is a clean result with
 ``converged = False`` and its reason; positions are never NaN. ``result.selection`` says what
@@ -17,19 +17,19 @@ from functools import partial
 
 import numpy as np
 
-from .constraints import check_gc7
-from .fitness import ShapeError, shape_error
-from .assembly import DofAssembler
-from .model import CentrelineModel, SpringJoints
-from .network import RodNetwork, gridshell_network
-from .section import Section
-from .solvers.dynamic import DynamicSettings, solve_dynamic
-from .solvers.linalg import negative_curvature_direction, single_threaded_blas
-from .solvers.newton import NewtonSettings
-from .solvers.static import StaticSettings, solve_from_nearby, solve_static
-from .dofmap import DofMap
-from .stability import NOT_AN_EQUILIBRIUM, StabilityCertificate, certify
-from .symmetry import symmetric_dofmap, symmetry_group
+from gridshell.design.constraints import check_gc7
+from gridshell.simulation.shape_error import ShapeError, shape_error
+from gridshell.solvers.assembly import DofAssembler
+from gridshell.mechanics.centreline import CentrelineModel, SpringJoints
+from gridshell.mechanics.network import RodNetwork, gridshell_network
+from gridshell.mechanics.section import Section
+from gridshell.solvers.dynamic import DynamicSettings, solve_dynamic
+from gridshell.solvers.linalg import negative_curvature_direction, single_threaded_blas
+from gridshell.solvers.newton import NewtonSettings
+from gridshell.solvers.static import StaticSettings, solve_from_nearby, solve_static
+from gridshell.solvers.dofmap import DofMap
+from gridshell.solvers.stability import NOT_AN_EQUILIBRIUM, StabilityCertificate, certify
+from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
 
 SOLVERS = ("static", "dynamic")
 MODELS = ("auto", "centreline", "full")
@@ -49,7 +49,7 @@ class SimulationSettings:
     mapping method), "spring-implicit" (two nodes joined by a spring in the Newton system) or
     "spring-explicit" (the spring force of the previous time step applied as an external force;
     dynamic solver only). ``spring_stiffness`` is k_s as a multiple of EI: k_s = c EI / (1 m)²,
-    in N, and each spring's stiffness is k_s / 1e-6 m (see :mod:`gridshell.mechanics.spring`).
+    in N, and each spring's stiffness is k_s / 1e-6 m (see :mod:`gridshell.mechanics.energies.spring`).
     """
 
     solver: str = "static"
@@ -108,7 +108,7 @@ class SimulationSettings:
 @dataclass(frozen=True)
 class Imperfection:
     """A seeded imperfection that selects the buckling branch (used to look for other
-    equilibria, :mod:`gridshell.equilibria`); both fields are out of plane (z).
+    equilibria, :mod:`gridshell.simulation.equilibria`); both fields are out of plane (z).
 
     ``load`` (m/s²): largest acceleration of a smooth random body force rho A a(x, y) per unit
     length, added to the bias (static: pre-load and lambda <= bias_fraction; dynamic:
@@ -198,7 +198,7 @@ def choose_model(model: str, section: Section) -> tuple[str, str]:
 def build_model(name: str, network: RodNetwork, section: Section,
                 springs: SpringJoints | None = None):
     if name == "full":
-        from .full_model import FullModel
+        from gridshell.mechanics.full import FullModel
         return FullModel(network, section, springs)
     return CentrelineModel(network, section, springs)
 
@@ -314,7 +314,7 @@ def _energies(model, joints: SpringJoints | None, q: np.ndarray) -> dict[str, fl
 def simulate(design, settings: SimulationSettings | None = None,
              warm_start: SimulationResult | None = None,
              imperfection: Imperfection | None = None) -> SimulationResult:
-    """Forward simulation of a :class:`~gridshell.design.Design` (see
+    """Forward simulation of a :class:`~gridshell.design.design.Design` (see
     :func:`simulate_network` for ``warm_start`` and ``imperfection``)."""
     settings = settings or SimulationSettings()
     network = gridshell_network(design.layout, settings.nodes_per_cell,

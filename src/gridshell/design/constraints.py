@@ -17,7 +17,7 @@ from itertools import combinations
 
 import numpy as np
 
-from .genes import HALF_PI, QuarterGeometry
+from gridshell.design.genes import HALF_PI, QuarterGeometry
 
 
 @dataclass(frozen=True)

@@ -21,8 +21,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from gridshell.design import paper_reference
-from gridshell.targets import PAPER_TARGETS, paper_target
+from gridshell.design.design import paper_reference
+from gridshell.surfaces.targets import PAPER_TARGETS, paper_target
 
 
 def _label(ds: xr.Dataset) -> str:

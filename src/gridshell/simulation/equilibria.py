@@ -3,7 +3,7 @@
 Buckling a flat grid is a bifurcation, and what breaks the flat state's symmetry picks the
 equilibrium (by default the upward bias gravity). :func:`find_equilibria` re-runs the same
 simulation with the bias reversed and off and with seeded smooth random loads and initial
-shapes (:class:`~gridshell.simulate.Imperfection`), keeps the converged stable results and
+shapes (:class:`~gridshell.simulation.simulate.Imperfection`), keeps the converged stable results and
 groups them: two results are one equilibrium when their energies agree to ``energy_rtol`` and
 no node is more than ``distance_tol`` apart. Equilibria that are mirror images of each other
 (the network's mirrors, and z -> -z: the flat grid cannot tell up from down) are listed
@@ -18,9 +18,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .network import gridshell_network
-from .simulate import Imperfection, SimulationResult, SimulationSettings, simulate_network
-from .symmetry import symmetry_group
+from gridshell.mechanics.network import gridshell_network
+from gridshell.simulation.simulate import Imperfection, SimulationResult, SimulationSettings, simulate_network
+from gridshell.mechanics.symmetry import symmetry_group
 
 DEFAULT_GRAVITY = 9.81          # m/s², bias magnitude of the trials when the settings have none
 LOAD = 9.81                     # m/s², largest acceleration of a random load trial
@@ -256,7 +256,7 @@ def _mark_mirror(eq: Equilibrium, found: list[Equilibrium], mirrors, energy_rtol
 def find_equilibria(design, settings: SimulationSettings | None = None, imperfections: int = 4,
                     seed: int = 0, energy_rtol: float = 1e-6,
                     distance_tol: float = 1e-3) -> EquilibriumSearch:
-    """Distinct stable equilibria of a :class:`~gridshell.design.Design` reached by the default
+    """Distinct stable equilibria of a :class:`~gridshell.design.design.Design` reached by the default
     simulation and by ``imperfections`` seeded random re-runs (plus bias down and off)."""
     settings = settings or SimulationSettings()
     network = gridshell_network(design.layout, settings.nodes_per_cell,

@@ -2,7 +2,7 @@
 
 ``q[full] = coef * r[reduced]``: each free DOF of the model is a multiple of one unknown. The
 identity map (every free DOF its own unknown, coefficient 1) is the plain model; a symmetry
-reduction (:mod:`gridshell.symmetry`) maps a whole orbit of mirror-image DOFs onto one unknown.
+reduction (:mod:`gridshell.mechanics.symmetry`) maps a whole orbit of mirror-image DOFs onto one unknown.
 Gradients map back with the transpose, so Newton on ``r`` minimises the same energy restricted to
 the symmetric configurations.
 """

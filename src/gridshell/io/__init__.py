@@ -1,0 +1,1 @@
+"""Result datasets: xarray/netCDF with CF attributes and provenance, written atomically."""

@@ -1,0 +1,1 @@
+"""Figures and tables of designs, histories and studies (PNG/PDF, CSV/Markdown)."""

@@ -1,0 +1,1 @@
+"""Forward simulation of a design: settings, the solve, equilibria search, shape comparison."""
