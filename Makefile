@@ -1,12 +1,12 @@
 # Two entry points for a fresh machine (Python >= 3.11 and a package registry):
 #   make run    set up .venv and reproduce the study (snakemake -c2)
-#   make test   set up .venv and run the quick test suite
+#   make test   set up .venv, check the style (ruff, snakefmt) and run the quick test suite
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup run test test-all clean
+.PHONY: setup run lint test test-all clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,7 +19,12 @@ setup: $(STAMP)
 run: $(STAMP)
 	$(BIN)/snakemake -c2
 
-test: $(STAMP)
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/snakefmt --check Snakefile workflow/rules
+
+test: lint
 	$(BIN)/python -m pytest
 
 test-all: $(STAMP)

@@ -1,4 +1,4 @@
-"""Reproduce the gridshell study: snakemake -c2 (config/README.md explains the config)."""
+# Reproduce the gridshell study: snakemake -c2 (config/README.md explains the config).
 
 from snakemake.utils import min_version, validate
 
@@ -24,7 +24,7 @@ include: "workflow/rules/studies.smk"
 
 
 rule all:
+    default_target: True
     input:
         all_outputs(),
         study_outputs(),
-    default_target: True

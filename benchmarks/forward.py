@@ -15,32 +15,34 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import time
+from pathlib import Path
 
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import numpy as np
+import pandas as pd
 
-from gridshell.simulation.comparison import node_distances  # noqa: E402
-from gridshell.design.design import paper_design  # noqa: E402
-from gridshell.mechanics.centreline import CentrelineModel  # noqa: E402
-from gridshell.simulation.simulate import SimulationSettings, simulate  # noqa: E402
-from gridshell.solvers.linalg import factor_symmetric  # noqa: E402
-from gridshell.solvers.objective import Potential  # noqa: E402
-from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group  # noqa: E402
+from gridshell.design.design import paper_design
+from gridshell.mechanics.centreline import CentrelineModel
+from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
+from gridshell.simulation.comparison import node_distances
+from gridshell.simulation.simulate import SimulationSettings, simulate
+from gridshell.solvers.linalg import factor_symmetric
+from gridshell.solvers.objective import Potential
 
 RESOLUTIONS = (1, 2, 4, 8)
 
 
-def factor_solve_time(result, settings: SimulationSettings, reduced: bool,
-                      repeats: int = 50) -> float:
+def factor_solve_time(
+    result, settings: SimulationSettings, reduced: bool, repeats: int = 50
+) -> float:
     """Median time (s) of one factorisation + solve of the Hessian at the final equilibrium of
     ``result``: over all free DOFs, or over the unknowns of the symmetry reduction."""
     model = CentrelineModel(result.network, settings.section)
     if reduced:
-        model.use_dofmap(symmetric_dofmap(result.network, model.free,
-                                          symmetry_group(result.network)))
+        model.use_dofmap(
+            symmetric_dofmap(result.network, model.free, symmetry_group(result.network))
+        )
     q = result.positions.ravel().copy()
     _, grad, hessian = Potential(model, q)(model.dofs.restrict(q), True)
     times = []
@@ -61,25 +63,39 @@ def run(repeats: int, dynamic_repeats: int) -> pd.DataFrame:
         for model in ("centreline", "full"):
             for k in RESOLUTIONS:
                 settings = SimulationSettings(solver=solver, model=model, nodes_per_cell=k)
-                simulate(design, settings)                 # JIT warm-up and caches
-                results = [simulate(design, settings)
-                           for _ in range(repeats if solver == "static" else dynamic_repeats)]
+                simulate(design, settings)  # JIT warm-up and caches
+                results = [
+                    simulate(design, settings)
+                    for _ in range(repeats if solver == "static" else dynamic_repeats)
+                ]
                 last = results[-1]
-                error = node_distances(last.network, last.positions, reference.network,
-                                       reference.positions)
-                rows.append(dict(
-                    solver=solver, model=model, nodes_per_cell=k, dofs=last.n_dofs,
-                    converged=last.converged, newton_iterations=last.iterations,
-                    median_ms=1e3 * np.median([r.wall_time for r in results]),
-                    max_error_mm=1e3 * error.max(), rms_error_mm=1e3 * np.sqrt(np.mean(error ** 2)),
-                    fitness=last.error.fitness,
-                    unknowns=len(last.network.free_nodes) * 3 if "symmetry" not in
-                    last.symmetry else int(last.symmetry.split("-> ")[1].split()[0]),
-                    factor_solve_full_ms=1e3 * factor_solve_time(last, settings, False),
-                    factor_solve_reduced_ms=1e3 * factor_solve_time(last, settings, True),
-                ))
-                print(f"{solver:8s} {model:10s} K={k}: {rows[-1]['median_ms']:9.1f} ms, "
-                      f"error {rows[-1]['max_error_mm']:.3f} mm", flush=True)
+                error = node_distances(
+                    last.network, last.positions, reference.network, reference.positions
+                )
+                rows.append(
+                    dict(
+                        solver=solver,
+                        model=model,
+                        nodes_per_cell=k,
+                        dofs=last.n_dofs,
+                        converged=last.converged,
+                        newton_iterations=last.iterations,
+                        median_ms=1e3 * np.median([r.wall_time for r in results]),
+                        max_error_mm=1e3 * error.max(),
+                        rms_error_mm=1e3 * np.sqrt(np.mean(error**2)),
+                        fitness=last.error.fitness,
+                        unknowns=len(last.network.free_nodes) * 3
+                        if "symmetry" not in last.symmetry
+                        else int(last.symmetry.split("-> ")[1].split()[0]),
+                        factor_solve_full_ms=1e3 * factor_solve_time(last, settings, False),
+                        factor_solve_reduced_ms=1e3 * factor_solve_time(last, settings, True),
+                    )
+                )
+                print(
+                    f"{solver:8s} {model:10s} K={k}: {rows[-1]['median_ms']:9.1f} ms, "
+                    f"error {rows[-1]['max_error_mm']:.3f} mm",
+                    flush=True,
+                )
     return pd.DataFrame(rows)
 
 
@@ -96,13 +112,20 @@ def main(argv=None):
     print(table.to_markdown(index=False, floatfmt=".4g"))
     static = table[(table.solver == "static") & (table.model == "centreline")]
     good = static[static.max_error_mm <= 1.0].sort_values("median_ms").iloc[0]
-    dynamic = table[(table.solver == "dynamic") & (table.model == "centreline")
-                    & (table.nodes_per_cell == good.nodes_per_cell)].iloc[0]
-    print(f"\nstatic centreline at <= 1 mm error: K = {good.nodes_per_cell}, "
-          f"{good.median_ms:.1f} ms (target <= 20 ms), error {good.max_error_mm:.3f} mm")
-    print(f"dynamic (paper protocol) at the same K: {dynamic.median_ms:.0f} ms, error "
-          f"{dynamic.max_error_mm:.3f} mm -> static is {dynamic.median_ms / good.median_ms:.0f}x "
-          "faster (target >= 50x)")
+    dynamic = table[
+        (table.solver == "dynamic")
+        & (table.model == "centreline")
+        & (table.nodes_per_cell == good.nodes_per_cell)
+    ].iloc[0]
+    print(
+        f"\nstatic centreline at <= 1 mm error: K = {good.nodes_per_cell}, "
+        f"{good.median_ms:.1f} ms (target <= 20 ms), error {good.max_error_mm:.3f} mm"
+    )
+    print(
+        f"dynamic (paper protocol) at the same K: {dynamic.median_ms:.0f} ms, error "
+        f"{dynamic.max_error_mm:.3f} mm -> static is {dynamic.median_ms / good.median_ms:.0f}x "
+        "faster (target >= 50x)"
+    )
 
 
 if __name__ == "__main__":

@@ -64,8 +64,9 @@ def fd_gradient_hessian(f, q, h=1e-3):
         for i in range(n):
             for j in range(i, n):
                 di, dj = h * eye[i], h * eye[j]
-                H[i, j] = H[j, i] = (f(q + di + dj) - f(q + di - dj) - f(q - di + dj)
-                                     + f(q - di - dj)) / (4 * h * h)
+                H[i, j] = H[j, i] = (
+                    f(q + di + dj) - f(q + di - dj) - f(q - di + dj) + f(q - di - dj)
+                ) / (4 * h * h)
         return H
 
     return (4 * grad(h) - grad(2 * h)) / 3, (4 * hess(h) - hess(2 * h)) / 3

@@ -75,7 +75,7 @@ def test_gradient_and_hessian_match_finite_differences(phi):
     rng = np.random.default_rng(int(phi * 1e4))
     for ratios in ([0.2, 0.2], [3.0, 3.0], [0.2, 3.0], None, None, None):
         y, lv, scale = _triplet(rng, phi, ratios)
-        energy, grad, hess = _check_derivatives(y, lv, scale)
+        energy, grad, _hess = _check_derivatives(y, lv, scale)
         assert np.linalg.norm(grad) > 0
         assert energy == pytest.approx(0.5 * EI * np.sum(_kappa_b(y) ** 2) / lv, rel=1e-10)
         assert energy == pytest.approx(2 * EI * np.tan(phi / 2) ** 2 / lv, rel=1e-8)
@@ -118,7 +118,7 @@ def test_equals_der_energy_with_parallel_transported_frames():
 def test_nearly_straight(phi):
     rng = np.random.default_rng(7)
     y, lv, scale = _triplet(rng, phi, [1.3, 0.8])
-    energy, grad, hess = _check_derivatives(y, lv, scale)
+    energy, _grad, hess = _check_derivatives(y, lv, scale)
     assert np.all(np.isfinite(hess))
     assert energy == pytest.approx(2 * EI * np.tan(phi / 2) ** 2 / lv, rel=1e-6, abs=1e-30)
 
@@ -170,10 +170,7 @@ def _arc(n_edges, radius, angle, closed=False):
         s = np.linspace(0, angle, n_edges + 1)
     X = radius * np.stack([np.cos(s), np.sin(s), np.zeros_like(s)], axis=1)
     n = len(s)
-    if closed:
-        mid = np.arange(n)
-    else:
-        mid = np.arange(1, n - 1)
+    mid = np.arange(n) if closed else np.arange(1, n - 1)
     triplets = np.stack([(mid - 1) % n, mid, (mid + 1) % n], axis=1).astype(np.int64)
     chord = np.linalg.norm(X[1] - X[0])
     return X, triplets, np.full(len(mid), chord)

@@ -18,8 +18,23 @@ HEMISPHERE = ",".join(str(g) for g in paper_reference()["table2_optimal_chromoso
 
 def test_simulate_writes_a_readable_dataset(tmp_path, capsys):
     out = tmp_path / "sim.nc"
-    code = cli.main(["simulate", "--target", "hemisphere", "--rods", "10", "--genes", HEMISPHERE,
-                     "--nodes-per-cell", "2", "--snapshots", "0,1", "--out", str(out)])
+    code = cli.main(
+        [
+            "simulate",
+            "--target",
+            "hemisphere",
+            "--rods",
+            "10",
+            "--genes",
+            HEMISPHERE,
+            "--nodes-per-cell",
+            "2",
+            "--snapshots",
+            "0,1",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     text = capsys.readouterr().out
     assert "converged: yes" in text and "fitness (eq. 22)" in text and str(out) in text
@@ -31,16 +46,24 @@ def test_simulate_writes_a_readable_dataset(tmp_path, capsys):
 
 def test_simulate_without_genes_uses_the_area_based_guess(tmp_path, capsys):
     out = tmp_path / "guess.nc"
-    assert cli.main(["simulate", "--target", "semi-ellipsoid", "--nodes-per-cell", "2",
-                     "--out", str(out)]) == 0
+    assert (
+        cli.main(
+            ["simulate", "--target", "semi-ellipsoid", "--nodes-per-cell", "2", "--out", str(out)]
+        )
+        == 0
+    )
     capsys.readouterr()
     ds = read_dataset(out)
     np.testing.assert_allclose(ds.genes.values, initial_genes(paper_target("semi-ellipsoid"), 5))
 
 
 def test_paper_table2_prints_four_rows_and_writes_four_files(tmp_path, capsys):
-    assert cli.main(["simulate", "--paper-table2", "--nodes-per-cell", "2",
-                     "--out-dir", str(tmp_path)]) == 0
+    assert (
+        cli.main(
+            ["simulate", "--paper-table2", "--nodes-per-cell", "2", "--out-dir", str(tmp_path)]
+        )
+        == 0
+    )
     lines = capsys.readouterr().out.splitlines()
     rows = [line for line in lines if line.split() and line.split()[0] in PAPER_TARGETS]
     assert [row.split()[0] for row in rows] == list(PAPER_TARGETS)
@@ -48,18 +71,21 @@ def test_paper_table2_prints_four_rows_and_writes_four_files(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f"{n}.nc" for n in PAPER_TARGETS)
 
 
-@pytest.mark.parametrize("argv, named", [
-    (["--target", "hemisphere", "--genes", "0.78,abc,0.3,0.6,0.5,0.6"], "'abc'"),
-    (["--target", "hemisphere", "--genes", "0.78,0.74,nan,0.69,0.51,0.65"], "'nan'"),
-    (["--target", "hemisphere", "--genes", "0.78,0.74"], "got 2"),
-    (["--target", "cylinder"], "'cylinder'"),
-    (["--target", "hemisphere", "--rods", "12"], "12"),
-    (["--target", "hemisphere", "--snapshots", "0,x"], "'x'"),
-    (["--target", "hemisphere", "--nodes-per-cell", "0"], "'0'"),
-    (["--paper-table2", "--genes", HEMISPHERE], "--genes"),
-    (["--target", "hemisphere", "--out-dir", "somewhere"], "--out-dir"),
-    (["--target", "hemisphere", "--out", "no/such/folder/sim.nc"], "'no/such/folder'"),
-])
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["--target", "hemisphere", "--genes", "0.78,abc,0.3,0.6,0.5,0.6"], "'abc'"),
+        (["--target", "hemisphere", "--genes", "0.78,0.74,nan,0.69,0.51,0.65"], "'nan'"),
+        (["--target", "hemisphere", "--genes", "0.78,0.74"], "got 2"),
+        (["--target", "cylinder"], "'cylinder'"),
+        (["--target", "hemisphere", "--rods", "12"], "12"),
+        (["--target", "hemisphere", "--snapshots", "0,x"], "'x'"),
+        (["--target", "hemisphere", "--nodes-per-cell", "0"], "'0'"),
+        (["--paper-table2", "--genes", HEMISPHERE], "--genes"),
+        (["--target", "hemisphere", "--out-dir", "somewhere"], "--out-dir"),
+        (["--target", "hemisphere", "--out", "no/such/folder/sim.nc"], "'no/such/folder'"),
+    ],
+)
 def test_bad_input_exits_2_with_a_message(argv, named, capsys):
     with pytest.raises(SystemExit) as stop:
         cli.main(["simulate", *argv])
@@ -69,30 +95,55 @@ def test_bad_input_exits_2_with_a_message(argv, named, capsys):
 
 
 def test_python_dash_m_runs_the_cli():
-    done = subprocess.run([sys.executable, "-m", "gridshell", "simulate", "--target", "torus"],
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-m", "gridshell", "simulate", "--target", "torus"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 2
-    assert done.stderr.strip() == ("gridshell simulate: error: unknown paper target 'torus' "
-                                   "(valid: hemisphere, paraboloid, gaussian, semi-ellipsoid)")
+    assert done.stderr.strip() == (
+        "gridshell simulate: error: unknown paper target 'torus' "
+        "(valid: hemisphere, paraboloid, gaussian, semi-ellipsoid)"
+    )
 
 
 def test_simulate_with_imperfections_lists_the_equilibria(tmp_path, capsys):
     out = tmp_path / "eq.nc"
-    assert cli.main(["simulate", "--target", "gaussian", "--nodes-per-cell", "2",
-                     "--imperfections", "2", "--seed", "0", "--out", str(out)]) == 0
+    assert (
+        cli.main(
+            [
+                "simulate",
+                "--target",
+                "gaussian",
+                "--nodes-per-cell",
+                "2",
+                "--imperfections",
+                "2",
+                "--seed",
+                "0",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "stable equilibria found:" in text and "branch selected by: upward bias" in text
     assert "default result: equilibrium #" in text and "reached by" in text
     records = json.loads(read_dataset(out).attrs["equilibria"])
     assert sum(r["default"] for r in records) == 1 and len(records) >= 2
-    assert len({round(r["energy"], 3) for r in records}) >= 2      # multistable, see suite
+    assert len({round(r["energy"], 3) for r in records}) >= 2  # multistable, see suite
 
 
-@pytest.mark.parametrize("argv, named", [
-    (["--target", "hemisphere", "--seed", "3"], "--seed"),
-    (["--target", "hemisphere", "--imperfections", "-1"], "--imperfections"),
-    (["--paper-table2", "--imperfections", "2"], "--imperfections"),
-])
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["--target", "hemisphere", "--seed", "3"], "--seed"),
+        (["--target", "hemisphere", "--imperfections", "-1"], "--imperfections"),
+        (["--paper-table2", "--imperfections", "2"], "--imperfections"),
+    ],
+)
 def test_bad_imperfection_options_exit_2(argv, named, capsys):
     with pytest.raises(SystemExit) as stop:
         cli.main(["simulate", *argv])

@@ -55,8 +55,10 @@ def test_cmaes_needs_far_fewer_evaluations_than_the_paper_ga(fitness):
     run(ga, fitness)
     es = CMAES(LOWER, UPPER, CMAESSettings(max_evaluations=20_000), 3, INITIAL)
     _, cma_hit = run(es, fitness, target=ga.best_f)
-    print(f"{fitness.__name__}: GA {ga.evaluations} evaluations to f={ga.best_f:.3g}, "
-          f"CMA-ES {cma_hit} to the same value (best {es.best_f:.3g})")
+    print(
+        f"{fitness.__name__}: GA {ga.evaluations} evaluations to f={ga.best_f:.3g}, "
+        f"CMA-ES {cma_hit} to the same value (best {es.best_f:.3g})"
+    )
     assert cma_hit is not None, f"CMA-ES never reached the GA's {ga.best_f:.3g}"
     assert 10 * cma_hit <= ga.evaluations, f"GA {ga.evaluations} vs CMA-ES {cma_hit} evaluations"
     assert np.max(np.abs(scaled(es.best_x) - OPTIMUM_U)) < 1e-3
@@ -115,13 +117,13 @@ def test_budget_is_respected_up_to_one_population():
 
 
 def test_same_seed_identical_seed_zero_works_and_global_state_untouched():
-    before = np.random.get_state()[1].copy()
+    before = np.random.get_state()[1].copy()  # noqa: NPY002 (the legacy global state is what must stay untouched)
     x0, _ = run(CMAES(LOWER, UPPER, CMAESSettings(), 0, INITIAL), sphere)
     x0_again, _ = run(CMAES(LOWER, UPPER, CMAESSettings(), 0, INITIAL), sphere)
     x1, _ = run(CMAES(LOWER, UPPER, CMAESSettings(), 1, INITIAL), sphere)
     assert np.array_equal(x0, x0_again)
     assert x0.shape != x1.shape or not np.array_equal(x0, x1)
-    assert np.array_equal(np.random.get_state()[1], before)
+    assert np.array_equal(np.random.get_state()[1], before)  # noqa: NPY002
 
 
 def test_first_mean_is_the_scaled_initial_chromosome():
@@ -152,7 +154,7 @@ def test_resume_from_state_is_bit_identical_across_restarts(stop_after):
         first.tell(rosenbrock(asked[-1]))
     resumed = CMAES.from_state(pickle.loads(pickle.dumps(first.get_state())))
     x_rest, _ = run(resumed, rosenbrock)
-    assert np.array_equal(np.concatenate(asked + [x_rest]), x_ref)
+    assert np.array_equal(np.concatenate([*asked, x_rest]), x_ref)
     assert resumed.stop_reason == reference.stop_reason
     assert resumed.evaluations == reference.evaluations
     assert np.array_equal(resumed.best_x, reference.best_x) and resumed.best_f == reference.best_f

@@ -7,9 +7,7 @@ import pytest
 
 from gridshell.design.constraints import ConstraintSettings, check_constraints, check_gc7
 from gridshell.design.design import Design, paper_design
-from gridshell.design.genes import decode
 from gridshell.design.initial_guess import initial_genes
-from gridshell.design.reachability import check_reachability
 from gridshell.surfaces.targets import paper_target
 
 
@@ -47,8 +45,7 @@ def test_gc1_alone():
     report = only(check_constraints(_modified(_quarter("hemisphere"), theta_x=(0, 0.05))), "GC1")
     assert report.names == ["GC1a"] and "theta_x1 = 0.05" in report.summary()
     assert report.total_amount == pytest.approx(0.05)
-    report = only(check_constraints(_modified(_quarter("hemisphere"),
-                                              theta_Fy=(0, 1.5))), "GC1")
+    report = only(check_constraints(_modified(_quarter("hemisphere"), theta_Fy=(0, 1.5))), "GC1")
     assert report.names == ["GC1b"] and "theta_Fy1" in report.summary()
 
 
@@ -60,7 +57,7 @@ def test_gc2_alone():
 
 def test_gc3_alone():
     genes = np.array(paper_design("semi-ellipsoid").genes)
-    genes[0] = 3.5                                   # R_x1 above the default 3 m bound
+    genes[0] = 3.5  # R_x1 above the default 3 m bound
     report = only(Design(paper_target("semi-ellipsoid"), 5, genes).constraints(), "GC3")
     assert report.names == ["GC3a"] and "R_x1 = 3.5" in report.summary()
     assert report.total_amount == pytest.approx(0.5)
@@ -73,24 +70,24 @@ def test_gc3_alone():
 
 def test_gc4_alone():
     genes = np.array(paper_design("semi-ellipsoid").genes)
-    genes[2] = 0.25                                  # R_y1 shorter than rod x3's offset 0.29 m
+    genes[2] = 0.25  # R_y1 shorter than rod x3's offset 0.29 m
     report = only(Design(paper_target("semi-ellipsoid"), 5, genes).constraints(), "GC4")
     assert report.names == ["GC4a"] and "rod x3" in report.summary()
 
 
 def test_gc5_alone():
     genes = np.array(paper_design("hemisphere").genes)
-    genes[5] = genes[4] + 0.01                       # theta_Fx3 crowds theta_Fx2
+    genes[5] = genes[4] + 0.01  # theta_Fx3 crowds theta_Fx2
     report = only(Design(paper_target("hemisphere"), 5, genes).constraints(), "GC5")
     assert report.names == ["GC5b"]
-    assert report.total_amount == pytest.approx(2 * 0.01)   # x family and its y mirror
+    assert report.total_amount == pytest.approx(2 * 0.01)  # x family and its y mirror
     disabled = ConstraintSettings(min_angle_gap=0.0, min_final_angle_gap=0.0)
     assert Design(paper_target("hemisphere"), 5, genes).constraints(disabled).ok
 
 
 def test_gc6_alone():
     genes = np.array(paper_design("hemisphere").genes)
-    genes[4], genes[5] = genes[5], genes[4]          # final order of x2 and x3 swapped
+    genes[4], genes[5] = genes[5], genes[4]  # final order of x2 and x3 swapped
     report = only(Design(paper_target("hemisphere"), 5, genes).constraints(), "GC6")
     assert "x2" in report.summary() and "x3" in report.summary()
     assert report.violations[0].amount == pytest.approx(abs(genes[5] - genes[4]))
@@ -101,10 +98,9 @@ def test_violation_amounts_grow_with_the_violation():
     """Graded penalties rank infeasible designs by these amounts, so they must be smooth."""
     genes = np.array(paper_design("semi-ellipsoid").genes)
     amounts = []
-    for r_y1 in (0.28, 0.25, 0.2):                   # ever shorter than rod x3's offset
+    for r_y1 in (0.28, 0.25, 0.2):  # ever shorter than rod x3's offset
         genes[2] = r_y1
-        amounts.append(Design(paper_target("semi-ellipsoid"), 5, genes).constraints()
-                       .total_amount)
+        amounts.append(Design(paper_target("semi-ellipsoid"), 5, genes).constraints().total_amount)
     assert 0 < amounts[0] < amounts[1] < amounts[2]
     assert paper_design("semi-ellipsoid").constraints().total_amount == 0.0
 
@@ -146,7 +142,7 @@ def test_table2_semi_ellipsoid_worse_than_paraboloid():
 def test_reachability_flags_rod_shorter_than_its_end_distance():
     target = paper_target("hemisphere")
     genes = initial_genes(target, 5)
-    genes[0] = 0.45                                  # rod x1 of length 0.9 m must span 1.0 m
+    genes[0] = 0.45  # rod x1 of length 0.9 m must span 1.0 m
     report = Design(target, 5, genes).reachability()
     assert not report.ok and report.where.startswith("rod x1")
 
@@ -178,8 +174,8 @@ def test_initial_guess_parametric_reading_projects_radially():
     target = paper_target("semi-ellipsoid")
     polar = Design(target, 5, initial_genes(target, 5, "polar"), "polar").layout
     param = Design(target, 5, initial_genes(target, 5, "parametric"), "parametric").layout
-    for p, q in zip(polar.rods, param.rods):
+    for p, q in zip(polar.rods, param.rods, strict=True):
         assert np.allclose(p.final_ends, q.final_ends)
         # radial projection: the final end lies on the ray through the footprint end
-        for e, f in zip(p.footprint_ends, p.final_ends):
+        for e, f in zip(p.footprint_ends, p.final_ends, strict=True):
             assert abs(e[0] * f[1] - e[1] * f[0]) < 1e-12

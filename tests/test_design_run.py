@@ -9,13 +9,13 @@ import gridshell.optimize.refine as refine_module
 from gridshell import cli
 from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.design import Design, paper_design
+from gridshell.io.datasets import read_dataset
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessEvaluator, FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import best_path, read_history
 from gridshell.optimize.refine import RefineSettings, refine, shape_residual
 from gridshell.optimize.run import gene_bounds, rod_scaled_sigma0, run_design
-from gridshell.io.datasets import read_dataset
 from gridshell.simulation.simulate import SimulationSettings, simulate
 
 FITNESS = FitnessSettings(simulation=SimulationSettings(nodes_per_cell=2))
@@ -23,8 +23,15 @@ TABLE2 = paper_design("hemisphere")
 TARGET = TABLE2.target
 GA = GASettings(population_size=8, max_generations=2)
 CMA = CMAESSettings(population_size=6, sigma0=0.05, max_evaluations=12)
-COMPARED = ("genes", "fitness", "reason", "population_size", "best_fitness_so_far",
-            "best_genes_so_far", "n_simulations")
+COMPARED = (
+    "genes",
+    "fitness",
+    "reason",
+    "population_size",
+    "best_fitness_so_far",
+    "best_genes_so_far",
+    "n_simulations",
+)
 
 
 class Killed(Exception):
@@ -35,13 +42,15 @@ def kill_after(generation: int):
     def progress(report):
         if report.generation == generation:
             raise Killed
+
     return progress
 
 
 def run(path, optimizer="ga", **kwargs):
     settings = {"ga_settings": GA} if optimizer == "ga" else {"cmaes_settings": CMA}
-    return run_design(TARGET, 5, optimizer, seed=1, out=path, fitness_settings=FITNESS,
-                      **settings, **kwargs)
+    return run_design(
+        TARGET, 5, optimizer, seed=1, out=path, fitness_settings=FITNESS, **settings, **kwargs
+    )
 
 
 @pytest.fixture(scope="module")
@@ -64,8 +73,12 @@ def test_history_holds_every_generation_and_the_final_design(ga_run):
         values = ds[name].values
         if values.dtype.kind == "f":
             assert not np.isnan(values).any(), name
-            if name not in ("fitness", "best_fitness_so_far", "final_fitness",
-                            "optimizer_best_fitness"):
+            if name not in (
+                "fitness",
+                "best_fitness_so_far",
+                "final_fitness",
+                "optimizer_best_fitness",
+            ):
                 assert np.isfinite(values).all(), name
     feasible = ds.reason.values == "ok"
     assert np.isfinite(ds.fitness.values[feasible]).all()
@@ -74,7 +87,7 @@ def test_history_holds_every_generation_and_the_final_design(ga_run):
     assert np.all(np.diff(best) <= 0) and best[-1] == np.min(ds.fitness.values)
     assert float(ds.final_fitness) == outcome.fitness == outcome.optimizer_fitness
     assert int(ds.n_simulations[-1]) == outcome.optimizer_simulations
-    assert outcome.n_simulations == outcome.optimizer_simulations + 1   # final re-simulation
+    assert outcome.n_simulations == outcome.optimizer_simulations + 1  # final re-simulation
     shape = read_dataset(best_path(outcome.history_path))
     assert float(shape.fitness) == outcome.fitness
     np.testing.assert_array_equal(shape.genes.values, outcome.genes)
@@ -123,26 +136,37 @@ def test_resume_refuses_other_settings_unless_overwriting(tmp_path):
     with pytest.raises(Killed):
         run(path, progress=kill_after(0))
     other = FitnessSettings(simulation=FITNESS.simulation, strain_limit=0.02)
-    with pytest.raises(ValueError, match="fitness.strain_limit: stored 0.01, now 0.02"):
+    with pytest.raises(ValueError, match=r"fitness\.strain_limit: stored 0\.01, now 0\.02"):
         run_design(TARGET, 5, "ga", seed=1, out=path, ga_settings=GA, fitness_settings=other)
     with pytest.raises(Killed):
-        run_design(TARGET, 5, "ga", seed=1, out=path, ga_settings=GA, fitness_settings=other,
-                   overwrite=True, progress=kill_after(0))
+        run_design(
+            TARGET,
+            5,
+            "ga",
+            seed=1,
+            out=path,
+            ga_settings=GA,
+            fitness_settings=other,
+            overwrite=True,
+            progress=kill_after(0),
+        )
     assert '"strain_limit": 0.02' in read_dataset(path).attrs["settings"]
 
 
 def test_gene_bounds_follow_the_gene_name_prefix():
-    lower, upper = gene_bounds(["R_x1", "theta_x2", "theta_Fx2"],
-                               ConstraintSettings(radius_bounds=(0.2, 2.0)))
+    lower, upper = gene_bounds(
+        ["R_x1", "theta_x2", "theta_Fx2"], ConstraintSettings(radius_bounds=(0.2, 2.0))
+    )
     np.testing.assert_array_equal(lower, [0.2, 0.0, 0.0])
     np.testing.assert_array_equal(upper, [2.0, np.pi / 2, np.pi / 2])
 
 
 def test_cmaes_step_shrinks_with_the_gap_between_rods(tmp_path):
-    assert rod_scaled_sigma0(0.08, 5) == pytest.approx(0.08)        # 10 rods: as given
-    assert rod_scaled_sigma0(0.08, 13) == pytest.approx(0.08 / 3)   # 26 rods: 6 gaps, not 2
-    out = run_design(paper_design("gaussian").target, 7, "cmaes", 0, out=tmp_path / "g.nc",
-                     cmaes_settings=CMA)
+    assert rod_scaled_sigma0(0.08, 5) == pytest.approx(0.08)  # 10 rods: as given
+    assert rod_scaled_sigma0(0.08, 13) == pytest.approx(0.08 / 3)  # 26 rods: 6 gaps, not 2
+    out = run_design(
+        paper_design("gaussian").target, 7, "cmaes", 0, out=tmp_path / "g.nc", cmaes_settings=CMA
+    )
     config = json.loads(read_history(out.history_path)[0])
     assert config["optimizer_settings"]["sigma0"] == pytest.approx(0.05 * 2 / 3)
 
@@ -172,14 +196,30 @@ def test_refinement_does_not_worsen_a_valid_design_and_counts_its_simulations(mo
     if out.accepted:
         assert out.fitness == out.candidate_fitness
     assert out.n_simulations == len(calls) + ev.n_simulations - 1
-    assert sum(calls) >= 6                # one warm-started Jacobian: a solve per gene
+    assert sum(calls) >= 6  # one warm-started Jacobian: a solve per gene
 
 
 def test_cli_design_runs_end_to_end(tmp_path, capsys):
     out = tmp_path / "design.nc"
-    code = cli.main(["design", "--target", "hemisphere", "--optimizer", "ga", "--population",
-                     "8", "--max-generations", "1", "--nodes-per-cell", "2", "--seed", "1",
-                     "--out", str(out)])
+    code = cli.main(
+        [
+            "design",
+            "--target",
+            "hemisphere",
+            "--optimizer",
+            "ga",
+            "--population",
+            "8",
+            "--max-generations",
+            "1",
+            "--nodes-per-cell",
+            "2",
+            "--seed",
+            "1",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     lines = capsys.readouterr().out.splitlines()
     progress = [line for line in lines if line.startswith("generation")]
@@ -190,16 +230,24 @@ def test_cli_design_runs_end_to_end(tmp_path, capsys):
     assert read_dataset(best_path(out)).attrs["design_history"] == "design.nc"
 
 
-@pytest.mark.parametrize("argv, named", [
-    (["--target", "torus"], "'torus'"),
-    (["--target", "hemisphere", "--rods", "12"], "12"),
-    (["--target", "hemisphere", "--optimizer", "cmaes", "--profile", "paper"], "--profile paper"),
-    (["--target", "hemisphere", "--max-evaluations", "10"], "--max-evaluations"),
-    (["--target", "hemisphere", "--optimizer", "cmaes", "--max-generations", "3"],
-     "--max-generations"),
-    (["--target", "hemisphere", "--seed", "-1"], "-1"),
-    (["--target", "hemisphere", "--strain-limit", "0"], "strain_limit"),
-])
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["--target", "torus"], "'torus'"),
+        (["--target", "hemisphere", "--rods", "12"], "12"),
+        (
+            ["--target", "hemisphere", "--optimizer", "cmaes", "--profile", "paper"],
+            "--profile paper",
+        ),
+        (["--target", "hemisphere", "--max-evaluations", "10"], "--max-evaluations"),
+        (
+            ["--target", "hemisphere", "--optimizer", "cmaes", "--max-generations", "3"],
+            "--max-generations",
+        ),
+        (["--target", "hemisphere", "--seed", "-1"], "-1"),
+        (["--target", "hemisphere", "--strain-limit", "0"], "strain_limit"),
+    ],
+)
 def test_cli_design_bad_input_exits_2_with_a_message(argv, named, tmp_path, capsys):
     with pytest.raises(SystemExit) as stop:
         cli.main(["design", *argv, "--out", str(tmp_path / "d.nc")])

@@ -19,8 +19,9 @@ def elastica_height(ratio: float) -> float:
 
 def buckled_height(ratio: float, n_edges: int, section: Section) -> float:
     shift = (1 - ratio) / 2
-    net = single_rod_network([0, 0, 0], [1, 0, 0], n_edges, final_start=[shift, 0, 0],
-                             final_end=[1 - shift, 0, 0])
+    net = single_rod_network(
+        [0, 0, 0], [1, 0, 0], n_edges, final_start=[shift, 0, 0], final_end=[1 - shift, 0, 0]
+    )
     # (no stability assertion: a pinned arch may swing about its end-to-end axis, a zero mode)
     result = simulate_network(net, SimulationSettings(section=section, force_rtol=1e-9))
     assert result.converged, result.reason
@@ -38,8 +39,7 @@ def test_paper_rod_matches_elastica(ratio):
 def test_error_falls_with_refinement(ratio):
     """A slender rod (r = 1 mm, axial strain ~1e-6) isolates the discretisation error."""
     exact = elastica_height(ratio)
-    errors = [abs(buckled_height(ratio, n, Section(radius=1e-3)) / exact - 1)
-              for n in (10, 20, 40)]
+    errors = [abs(buckled_height(ratio, n, Section(radius=1e-3)) / exact - 1) for n in (10, 20, 40)]
     assert errors[0] > errors[1] > errors[2]
     assert errors[2] < 5e-4
-    assert errors[0] / errors[2] > 8          # second order: about 16
+    assert errors[0] / errors[2] > 8  # second order: about 16

@@ -40,7 +40,7 @@ def test_infeasible_genes_are_rejected_with_their_reason_without_a_simulation(co
     fitness, reasons, ran = ev.evaluate(np.array([OUT_OF_BOUNDS, UNREACHABLE, NOT_A_NUMBER]))
     assert np.all(fitness == np.inf)
     assert reasons[0].startswith("GC3a: R_x1 = 5 m outside [0.1, 3]")
-    assert reasons[0].endswith("more)")                 # GC3b on R_y1 too
+    assert reasons[0].endswith("more)")  # GC3b on R_y1 too
     assert reasons[1].startswith("reachability: NOT reachable: worst ratio")
     assert reasons[2].startswith("invalid design: genes must be finite")
     assert ran == 0 and ev.n_simulations == 0 and counted == []
@@ -62,7 +62,7 @@ def test_graded_values_rank_infeasible_designs_by_stage_behind_feasible_ones():
     fitness, _, _ = ev.evaluate(x)
     graded = ev.graded_fitness(x)
     assert graded[0] == fitness[0] < 1.0
-    for value, stage in zip(graded[1:], ("constraints", "reachability", "invalid")):
+    for value, stage in zip(graded[1:], ("constraints", "reachability", "invalid"), strict=True):
         assert STAGE_PENALTY[stage] <= value < STAGE_PENALTY[stage] + 1
     assert np.all(np.isfinite(graded))
 
@@ -76,20 +76,25 @@ def test_a_valid_design_scores_eq22_of_its_simulation(counted):
 
 def _shape(z_min: float, max_strain: float) -> SimpleNamespace:
     """A converged, stable simulation outcome with the given lowest node and strain."""
-    return SimpleNamespace(converged=True, stability=SimpleNamespace(stable=True),
-                           gc7_ok=z_min >= 0, z_min=z_min, max_strain=max_strain,
-                           error=SimpleNamespace(equivalent_radius=0.5, fitness=0.01))
+    return SimpleNamespace(
+        converged=True,
+        stability=SimpleNamespace(stable=True),
+        gc7_ok=z_min >= 0,
+        z_min=z_min,
+        max_strain=max_strain,
+        error=SimpleNamespace(equivalent_radius=0.5, fitness=0.01),
+    )
 
 
 def test_ground_and_strain_violations_share_one_graded_measure():
-    settings = FitnessSettings()                     # strain limit 1 %
+    settings = FitnessSettings()  # strain limit 1 %
     below = evaluation.check_result(_shape(-0.005, 0.005), settings)
     assert below.reason.startswith("GC7") and "strain" not in below.reason
     assert below.fitness == np.inf
-    assert below.graded == pytest.approx(0.01 + 1.0)          # 5 mm = 1 % of R_eq: m = 1
+    assert below.graded == pytest.approx(0.01 + 1.0)  # 5 mm = 1 % of R_eq: m = 1
     both = evaluation.check_result(_shape(-0.005, 0.02), settings)
     assert "GC7" in both.reason and "strain 0.02" in both.reason
-    assert both.graded == pytest.approx(0.01 + 2.0)           # m = 1 + (2 - 1)
+    assert both.graded == pytest.approx(0.01 + 2.0)  # m = 1 + (2 - 1)
     deeper = evaluation.check_result(_shape(-0.05, 0.005), settings)
     assert below.graded < both.graded < deeper.graded < STAGE_PENALTY["stability"]
     assert evaluation.check_result(_shape(0.0, 0.005), settings).reason == evaluation.OK
@@ -162,13 +167,16 @@ def test_two_workers_give_the_same_values_as_one():
         two = ev.evaluate(x)
     np.testing.assert_array_equal(two[0], one[0])
     assert two[1:] == one[1:]
-    assert np.isfinite(one[0]).sum() >= 2       # the comparison covers simulated designs
+    assert np.isfinite(one[0]).sum() >= 2  # the comparison covers simulated designs
 
 
-@pytest.mark.parametrize("kwargs, named", [
-    ({"strain_limit": 0.0}, "strain_limit"),
-    ({"final_angle_reading": "spiral"}, "spiral"),
-])
+@pytest.mark.parametrize(
+    "kwargs, named",
+    [
+        ({"strain_limit": 0.0}, "strain_limit"),
+        ({"final_angle_reading": "spiral"}, "spiral"),
+    ],
+)
 def test_bad_fitness_settings_are_refused(kwargs, named):
     with pytest.raises(ValueError, match=named):
         FitnessSettings(**kwargs)

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from gridshell.reporting import figures, tables
 from gridshell.design.design import Design
 from gridshell.design.initial_guess import initial_genes
-from gridshell.optimize.history import GenerationRecord, History, final_variables
 from gridshell.io.datasets import simulation_dataset
+from gridshell.optimize.history import GenerationRecord, History, final_variables
+from gridshell.reporting import figures, tables
 from gridshell.simulation.simulate import SimulationSettings, simulate
 from gridshell.surfaces.targets import paper_target
 
@@ -28,13 +28,28 @@ def hemisphere():
 def history(hemisphere):
     rng = np.random.default_rng(0)
     genes = hemisphere.genes.values
-    records = [GenerationRecord(genes + 0.01 * rng.standard_normal((4, genes.size)),
-                                np.array([0.3, np.inf, 0.2 - 0.05 * g, 0.4]),
-                                ("ok", "GC4", "ok", "ok"), 4 * (g + 1), 1.5 * (g + 1))
-               for g in range(3)]
-    h = History(list(hemisphere.gene.values), "hemisphere", "{}",
-                {"target_name": "hemisphere", "rods": np.int64(10), "optimizer": "cmaes",
-                 "seed": np.int64(0)}, records)
+    records = [
+        GenerationRecord(
+            genes + 0.01 * rng.standard_normal((4, genes.size)),
+            np.array([0.3, np.inf, 0.2 - 0.05 * g, 0.4]),
+            ("ok", "GC4", "ok", "ok"),
+            4 * (g + 1),
+            1.5 * (g + 1),
+        )
+        for g in range(3)
+    ]
+    h = History(
+        list(hemisphere.gene.values),
+        "hemisphere",
+        "{}",
+        {
+            "target_name": "hemisphere",
+            "rods": np.int64(10),
+            "optimizer": "cmaes",
+            "seed": np.int64(0),
+        },
+        records,
+    )
     final = final_variables(h.gene_names, "hemisphere", genes, 0.09, "ok", genes, 0.1, 20)
     return h.dataset(b"state", final)
 
@@ -83,12 +98,13 @@ def test_study_figures_and_tables(tmp_path, hemisphere, history):
 
 def test_summary_sets_the_goal_from_the_paper_and_its_own_design(hemisphere, history):
     ours = hemisphere.assign_attrs(fitness_check="ok")
-    fitness, search = float(ours.fitness), float(history.final_fitness)     # 0.09 at search
+    fitness, search = float(ours.fitness), float(history.final_fitness)  # 0.09 at search
 
     def own(factor, check="ok"):
         """The paper's design scoring ``factor`` times ours at both fidelities."""
         return ours.assign(fitness=factor * fitness).assign_attrs(
-            fitness_check=check, search_fitness=factor * search, search_fitness_check=check)
+            fitness_check=check, search_fitness=factor * search, search_fitness_check=check
+        )
 
     row = tables.summary([history], [ours], [ours], [own(0.5)]).iloc[0]
     assert row["goal (reference)"] == pytest.approx(min(0.068, fitness / 2))

@@ -21,8 +21,11 @@ def _unit(v):
 
 def _rotate(v, axis, angle):
     """Rodrigues rotation of v about the unit axis by angle (reference implementation)."""
-    return (v * np.cos(angle) + np.cross(axis, v) * np.sin(angle)
-            + axis * (axis @ v) * (1.0 - np.cos(angle)))
+    return (
+        v * np.cos(angle)
+        + np.cross(axis, v) * np.sin(angle)
+        + axis * (axis @ v) * (1.0 - np.cos(angle))
+    )
 
 
 @pytest.fixture
@@ -145,13 +148,14 @@ def test_initial_frames_planar_curve_has_zero_reference_twist(rng):
 
 
 def test_initial_frames_follow_up_direction_and_rods():
-    X = np.array([[0, 0, 0], [1, 0, 0], [2, 0.5, 0], [0, 1, 0], [0, 2, 0.3], [0, 3, 0.0]],
-                 dtype=float)
+    X = np.array(
+        [[0, 0, 0], [1, 0, 0], [2, 0.5, 0], [0, 1, 0], [0, 2, 0.3], [0, 3, 0.0]], dtype=float
+    )
     edges = np.array([[0, 1], [1, 2], [3, 4], [4, 5]])
     pairs = np.array([[0, 1], [2, 3]])
     up = np.array([0.0, 0.0, 1.0])
     A1, _ = initial_frames(X, edges, pairs, up)
-    np.testing.assert_allclose(A1[0], up, atol=1e-15)       # first edge of rod 1
+    np.testing.assert_allclose(A1[0], up, atol=1e-15)  # first edge of rod 1
     t3 = _unit(X[4] - X[3])
     np.testing.assert_allclose(A1[2], _unit(up - (up @ t3) * t3), atol=1e-15)  # rod 2
     twist = reference_twist(A1, edge_tangents(X, edges), pairs, np.zeros(2))
@@ -160,7 +164,7 @@ def test_initial_frames_follow_up_direction_and_rods():
 
 def test_reference_twist_measures_frame_rotation(rng):
     X, edges, pairs = _polyline([[0, 0, 0], [1, 0, 0], [1.5, 0.8, 0.4]])
-    A1, A2 = initial_frames(X, edges, pairs, rng.normal(size=3))
+    A1, _A2 = initial_frames(X, edges, pairs, rng.normal(size=3))
     T = edge_tangents(X, edges)
     A1[1] = _rotate(A1[1], T[1], 0.4)
     np.testing.assert_allclose(reference_twist(A1, T, pairs, np.zeros(1)), [0.4], atol=1e-14)

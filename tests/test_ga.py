@@ -119,8 +119,9 @@ def test_heuristic_crossover_moves_past_the_better_parent():
     lower, upper = np.zeros(3), np.full(3, 10.0)
     a = np.array([[4.0, 4.0, 4.0], [5.0, 5.0, 5.0]])
     b = np.array([[5.0, 5.0, 5.0], [4.0, 6.0, 5.0]])
-    child = heuristic_crossover(a, b, np.array([1.0, 2.0]), np.array([2.0, 1.0]), 1.4,
-                                lower, upper, rng)
+    child = heuristic_crossover(
+        a, b, np.array([1.0, 2.0]), np.array([2.0, 1.0]), 1.4, lower, upper, rng
+    )
     assert np.allclose(child[0], b[0] + 1.4 * (a[0] - b[0]))  # a better
     assert np.allclose(child[1], a[1] + 1.4 * (b[1] - a[1]))  # b better
     assert np.allclose(child[0], [3.6, 3.6, 3.6])
@@ -268,7 +269,7 @@ def test_resume_from_state_is_bit_identical(stop_after):
     lower, upper, _, fitness, initial = problem(6)
     s = GASettings.default()
     reference = GeneticAlgorithm(lower, upper, s, 5, initial)
-    x_ref, f_ref = run(reference, fitness)
+    x_ref, _f_ref = run(reference, fitness)
 
     first = GeneticAlgorithm(lower, upper, s, 5, initial)
     asked = []
@@ -277,7 +278,7 @@ def test_resume_from_state_is_bit_identical(stop_after):
         first.tell(fitness(asked[-1]))
     resumed = GeneticAlgorithm.from_state(pickle.loads(pickle.dumps(first.get_state())))
     x_rest, _ = run(resumed, fitness)
-    x_all = np.concatenate(asked + [x_rest])
+    x_all = np.concatenate([*asked, x_rest])
     assert np.array_equal(x_all, x_ref)
     assert resumed.stop_reason == reference.stop_reason
     assert resumed.generation == reference.generation
@@ -320,8 +321,9 @@ def test_bad_seed_settings_and_scores_raise():
     with pytest.raises(ValueError, match="settings"):
         GeneticAlgorithm(lower, upper, {"population_size": 60}, 0)
     with pytest.raises(ValueError, match="exceed population_size"):
-        GeneticAlgorithm(lower, upper, replace(GASettings.default(), population_size=2), 0,
-                         np.full((3, 2), 0.5))
+        GeneticAlgorithm(
+            lower, upper, replace(GASettings.default(), population_size=2), 0, np.full((3, 2), 0.5)
+        )
     opt = GeneticAlgorithm(lower, upper, GASettings.default(), 0)
     with pytest.raises(ValueError, match="expected 60 fitness values"):
         opt.tell(np.zeros(59))

@@ -11,11 +11,14 @@ from gridshell.surfaces.targets import paper_target
 PAPER_TARGETS = ["hemisphere", "paraboloid", "gaussian", "semi-ellipsoid"]
 
 
-@pytest.mark.parametrize("name, expected", [
-    ("hemisphere", (0.2279, 0.2279)),
-    ("paraboloid", (0.1944, 0.1944)),
-    ("semi-ellipsoid", (0.1451, 0.2337)),
-])
+@pytest.mark.parametrize(
+    "name, expected",
+    [
+        ("hemisphere", (0.2279, 0.2279)),
+        ("paraboloid", (0.1944, 0.1944)),
+        ("semi-ellipsoid", (0.1451, 0.2337)),
+    ],
+)
 def test_table2_spacings_match_paper(name, expected, paper):
     d_x, d_y = paper_design(name).layout.spacing
     assert round(d_x, 4) == expected[0]
@@ -32,8 +35,10 @@ def test_gene_counts_follow_paper(paper):
     assert gene_names(5, True) == paper["table2_optimal_chromosomes"]["gene_order_symmetric"]
 
 
-@pytest.mark.parametrize("n, symmetric", [(5, True), (7, True), (9, True), (11, True),
-                                          (13, True), (5, False), (7, False)])
+@pytest.mark.parametrize(
+    "n, symmetric",
+    [(5, True), (7, True), (9, True), (11, True), (13, True), (5, False), (7, False)],
+)
 def test_genes_round_trip(n, symmetric):
     target = paper_target("hemisphere" if symmetric else "semi-ellipsoid")
     rng = np.random.default_rng(n)
@@ -50,10 +55,13 @@ def test_symmetric_y_rods_mirror_x_rods(rods):
     n = rods_per_direction(rods)
     target = paper_target("gaussian")
     layout = Design(target, n, initial_genes(target, n)).layout
-    swap = lambda p: p[..., ::-1]
+
+    def swap(p):
+        return p[..., ::-1]
+
     x_rods, y_rods = layout.rods[:n], layout.rods[n:]
     assert len(layout.rods) == rods
-    for rx, ry in zip(x_rods, y_rods):
+    for rx, ry in zip(x_rods, y_rods, strict=True):
         assert ry.axis == 1 and rx.axis == 0
         assert np.allclose(swap(rx.footprint_ends), ry.footprint_ends, atol=1e-14)
         assert np.allclose(swap(rx.final_ends), ry.final_ends, atol=1e-14)
@@ -68,13 +76,14 @@ def test_layout_mirrors_into_four_quadrants():
     offsets = [r.offset for r in x_rods]
     assert np.allclose(offsets, -np.array(offsets[::-1]))
     for r in layout.rods:
-        assert np.allclose(r.footprint_ends[0], r.footprint_ends[1] * np.where(
-            np.arange(2) == r.axis, -1, 1))
+        assert np.allclose(
+            r.footprint_ends[0], r.footprint_ends[1] * np.where(np.arange(2) == r.axis, -1, 1)
+        )
         # final ends lie on the ellipse
         a, b = layout.boundary
         assert np.allclose((r.final_ends[:, 0] / a) ** 2 + (r.final_ends[:, 1] / b) ** 2, 1.0)
     # crossings lie on both rods
-    for (ix, iy), p in zip(layout.crossings, layout.crossing_points):
+    for (ix, iy), p in zip(layout.crossings, layout.crossing_points, strict=True):
         assert p[1] == layout.rods[ix].offset and p[0] == layout.rods[iy].offset
 
 
@@ -82,7 +91,10 @@ def test_final_angle_readings_differ_only_on_ellipses():
     for name in ("hemisphere", "semi-ellipsoid"):
         polar = paper_design(name, "polar").layout
         param = paper_design(name, "parametric").layout
-        same = all(np.allclose(p.final_ends, q.final_ends) for p, q in zip(polar.rods, param.rods))
+        same = all(
+            np.allclose(p.final_ends, q.final_ends)
+            for p, q in zip(polar.rods, param.rods, strict=True)
+        )
         assert same == (name == "hemisphere")
 
 

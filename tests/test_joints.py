@@ -4,13 +4,13 @@ Fig. 9 scene."""
 import numpy as np
 import pytest
 
-from gridshell.simulation.comparison import node_distances
 from gridshell.design.design import paper_design
-from gridshell.mechanics.full import FullModel
-from gridshell.mechanics.energies.spring import ZERO_REST_LENGTH, spring_batch, spring_constants
 from gridshell.mechanics.centreline import CentrelineModel, SpringJoints
+from gridshell.mechanics.energies.spring import ZERO_REST_LENGTH, spring_batch, spring_constants
+from gridshell.mechanics.full import FullModel
 from gridshell.mechanics.network import gridshell_network
 from gridshell.mechanics.section import Section
+from gridshell.simulation.comparison import node_distances
 from gridshell.simulation.simulate import SimulationSettings, simulate, simulate_network
 from gridshell.solvers.dynamic import DynamicSettings
 from gridshell.studies.joint_methods import scene_layout, scene_network, shape_distance
@@ -40,13 +40,13 @@ def test_spring_kernel_matches_finite_differences():
         return out
 
     y = X.ravel()
-    e, grads, hessians = spring_batch(X, pairs, k, True)
+    e, _grads, hessians = spring_batch(X, pairs, k, True)
     d = X[pairs[:, 1]] - X[pairs[:, 0]]
     assert e == pytest.approx(0.5 * np.sum(k * np.sum(d * d, axis=1)), rel=1e-14)
     np.testing.assert_allclose(gradient(y), _central_difference(energy, y, 1e-6), atol=1e-7)
     dense = np.zeros((12, 12))
-    for (a, b), h in zip(pairs, hessians):
-        idx = np.r_[3 * a:3 * a + 3, 3 * b:3 * b + 3]
+    for (a, b), h in zip(pairs, hessians, strict=True):
+        idx = np.r_[3 * a : 3 * a + 3, 3 * b : 3 * b + 3]
         dense[np.ix_(idx, idx)] += h
     np.testing.assert_allclose(dense, _central_difference(gradient, y, 1e-6), atol=1e-7)
 
@@ -67,12 +67,12 @@ def test_spring_network_doubles_each_crossing_and_keeps_the_shared_one():
     a, b = spring.spring_pairs.T
     np.testing.assert_array_equal(spring.rest_positions[a], spring.rest_positions[b])
     rods = spring.node_rods()
-    assert np.all(rods[:, 1] == -1)               # no node is shared by two rods
+    assert np.all(rods[:, 1] == -1)  # no node is shared by two rods
     assert np.all(rods[a, 0] != rods[b, 0])
-    np.testing.assert_allclose([spring.rest_lengths[spring.edge_rod == r].sum()
-                                for r in range(len(spring.rods))],
-                               [shared.rest_lengths[shared.edge_rod == r].sum()
-                                for r in range(len(shared.rods))])
+    np.testing.assert_allclose(
+        [spring.rest_lengths[spring.edge_rod == r].sum() for r in range(len(spring.rods))],
+        [shared.rest_lengths[shared.edge_rod == r].sum() for r in range(len(shared.rods))],
+    )
 
 
 @pytest.mark.parametrize("model_class", [CentrelineModel, FullModel])
@@ -82,7 +82,7 @@ def test_models_add_the_spring_term_to_energy_gradient_and_hessian(model_class):
     with_springs, rods_only = model_class(net, SECTION, joints), model_class(net, SECTION)
     rng = np.random.default_rng(3)
     q = np.zeros(rods_only.n_dofs)
-    q[:rods_only.n_position_dofs] = net.rest_positions.ravel()
+    q[: rods_only.n_position_dofs] = net.rest_positions.ravel()
     q[rods_only.free] += 1e-3 * rng.normal(size=len(rods_only.free))
     e_s, g_s, h_s = joints.evaluate(q, True)
     e1, g1, _ = with_springs.evaluate(q, False)
@@ -90,13 +90,12 @@ def test_models_add_the_spring_term_to_energy_gradient_and_hessian(model_class):
     assert e1 - e0 == pytest.approx(e_s, rel=1e-9) and e_s > 0
     np.testing.assert_allclose(g1 - g0, g_s, atol=1e-9 * np.abs(g_s).max())
     dense = np.zeros((rods_only.n_dofs,) * 2)
-    for dofs, h in zip(joints.pair_dofs, h_s):
+    for dofs, h in zip(joints.pair_dofs, h_s, strict=True):
         dense[np.ix_(dofs, dofs)] += h
     free = rods_only.free
     difference = with_springs.free_hessian(q) - rods_only.free_hessian(q)
     difference = difference.toarray() if hasattr(difference, "toarray") else difference
-    np.testing.assert_allclose(difference, dense[np.ix_(free, free)],
-                               atol=1e-9 * np.abs(h_s).max())
+    np.testing.assert_allclose(difference, dense[np.ix_(free, free)], atol=1e-9 * np.abs(h_s).max())
     np.testing.assert_allclose(joints.force(q), -g_s)
 
 
@@ -111,9 +110,13 @@ def test_without_spring_hessian_the_rods_decouple():
 
 
 def _fig9_run(method, k_s, nodes_per_cell=2, dt=1e-2):
-    settings = SimulationSettings(solver="dynamic", joint=method, spring_stiffness=k_s,
-                                  nodes_per_cell=nodes_per_cell,
-                                  dynamic=DynamicSettings(dt=dt, max_dt_cuts=0))
+    settings = SimulationSettings(
+        solver="dynamic",
+        joint=method,
+        spring_stiffness=k_s,
+        nodes_per_cell=nodes_per_cell,
+        dynamic=DynamicSettings(dt=dt, max_dt_cuts=0),
+    )
     return simulate_network(scene_network(nodes_per_cell, method), settings)
 
 
@@ -145,16 +148,21 @@ def test_implicit_spring_with_the_static_solver():
     shared = simulate(design)
     spring = simulate(design, SimulationSettings(joint="spring-implicit"))
     assert spring.converged and spring.stability.stable and spring.joint_gap < 1e-4
-    assert node_distances(spring.network, spring.positions, shared.network,
-                          shared.positions).max() <= 1e-3
+    assert (
+        node_distances(spring.network, spring.positions, shared.network, shared.positions).max()
+        <= 1e-3
+    )
 
 
-@pytest.mark.parametrize("kwargs, word", [
-    ({"joint": "glue"}, "'glue'"),
-    ({"joint": "spring-explicit"}, "dynamic"),
-    ({"joint": "spring-implicit", "spring_stiffness": 0.0}, "spring_stiffness"),
-    ({"joint": "spring-implicit", "spring_stiffness": float("nan")}, "spring_stiffness"),
-])
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        ({"joint": "glue"}, "'glue'"),
+        ({"joint": "spring-explicit"}, "dynamic"),
+        ({"joint": "spring-implicit", "spring_stiffness": 0.0}, "spring_stiffness"),
+        ({"joint": "spring-implicit", "spring_stiffness": float("nan")}, "spring_stiffness"),
+    ],
+)
 def test_bad_joint_settings_raise(kwargs, word):
     with pytest.raises(ValueError, match=word):
         SimulationSettings(**kwargs)

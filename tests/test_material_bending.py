@@ -7,6 +7,17 @@ the implicit solver evaluates it within a step.
 
 import numpy as np
 import pytest
+from stencils import (
+    EDGES,
+    PAIRS,
+    fd_gradient_hessian,
+    pack,
+    random_polyline,
+    random_stencil,
+    rel,
+    unit,
+    unpack,
+)
 
 from gridshell.mechanics.energies.frames import (
     curvature_binormal,
@@ -16,23 +27,36 @@ from gridshell.mechanics.energies.frames import (
 )
 from gridshell.mechanics.energies.material_bending import material_bend_batch, material_bend_element
 
-from stencils import random_polyline, EDGES, PAIRS, fd_gradient_hessian, pack, random_stencil, rel, unit, unpack
-
 TRIPLETS = np.array([[0, 1, 2]])
 
 
 def transported_frames(base, q):
     """Stencil of q with the base frames time-transported onto its tangents."""
     X, theta = unpack(q)
-    A1, A2 = transport_frames(base["A1"], base["A2"], edge_tangents(base["X"], EDGES),
-                              edge_tangents(X, EDGES))
+    A1, A2 = transport_frames(
+        base["A1"], base["A2"], edge_tangents(base["X"], EDGES), edge_tangents(X, EDGES)
+    )
     return X, theta, A1, A2
 
 
 def bend_energy(base, q, p):
     X, theta, A1, A2 = transported_frames(base, q)
-    return material_bend_element(X[0], X[1], X[2], theta[0], theta[1], A1[0], A2[0], A1[1],
-                                 A2[1], p["lv"], p["EI1"], p["EI2"], p["k1"], p["k2"])[0]
+    return material_bend_element(
+        X[0],
+        X[1],
+        X[2],
+        theta[0],
+        theta[1],
+        A1[0],
+        A2[0],
+        A1[1],
+        A2[1],
+        p["lv"],
+        p["EI1"],
+        p["EI2"],
+        p["k1"],
+        p["k2"],
+    )[0]
 
 
 CASES = [  # turning angle, EI1, EI2, rest curvatures
@@ -53,8 +77,9 @@ def test_gradient_and_hessian_match_finite_differences(case):
     p = dict(lv=rng.uniform(0.5, 1.5), EI1=EI1, EI2=EI2, k1=k1, k2=k2)
     X, theta = base["X"], base["theta"]
     A1, A2 = base["A1"], base["A2"]
-    _, g, H = material_bend_element(X[0], X[1], X[2], theta[0], theta[1], A1[0], A2[0], A1[1],
-                                    A2[1], p["lv"], EI1, EI2, k1, k2)
+    _, g, H = material_bend_element(
+        X[0], X[1], X[2], theta[0], theta[1], A1[0], A2[0], A1[1], A2[1], p["lv"], EI1, EI2, k1, k2
+    )
     g_fd, H_fd = fd_gradient_hessian(lambda q: bend_energy(base, q, p), pack(X, theta))
     assert rel(g_fd, g) < 1e-6
     assert rel(H_fd, H) < 1e-6
@@ -68,16 +93,44 @@ def test_finite_difference_check_detects_a_wrong_frame_convention():
     base = random_stencil(rng, 1.0)
     p = dict(lv=1.0, EI1=1.0, EI2=2.0, k1=0.1, k2=0.2)
     X, theta, A1, A2 = base["X"], base["theta"], base["A1"], base["A2"]
-    _, g, H = material_bend_element(X[0], X[1], X[2], theta[0], theta[1], A1[0], A2[0], A1[1],
-                                    A2[1], p["lv"], 1.0, 2.0, 0.1, 0.2)
+    _, g, H = material_bend_element(
+        X[0],
+        X[1],
+        X[2],
+        theta[0],
+        theta[1],
+        A1[0],
+        A2[0],
+        A1[1],
+        A2[1],
+        p["lv"],
+        1.0,
+        2.0,
+        0.1,
+        0.2,
+    )
 
     def frozen_frames(q):  # frames re-projected instead of transported
         Xq, th = unpack(q)
         T = edge_tangents(Xq, EDGES)
-        B1 = np.array([unit(a - (a @ t) * t) for a, t in zip(A1, T)])
+        B1 = np.array([unit(a - (a @ t) * t) for a, t in zip(A1, T, strict=True)])
         B2 = np.cross(T, B1)
-        return material_bend_element(Xq[0], Xq[1], Xq[2], th[0], th[1], B1[0], B2[0], B1[1],
-                                     B2[1], p["lv"], 1.0, 2.0, 0.1, 0.2)[0]
+        return material_bend_element(
+            Xq[0],
+            Xq[1],
+            Xq[2],
+            th[0],
+            th[1],
+            B1[0],
+            B2[0],
+            B1[1],
+            B2[1],
+            p["lv"],
+            1.0,
+            2.0,
+            0.1,
+            0.2,
+        )[0]
 
     g_fd, H_fd = fd_gradient_hessian(frozen_frames, pack(X, theta))
     assert rel(g_fd, g) < 1e-6
@@ -92,8 +145,9 @@ def test_isotropic_untwisted_rod_reduces_to_centreline_bending():
     for phi in (0.05, 0.7, 2.0):
         X = random_stencil(rng, phi)["X"]
         A1, A2 = initial_frames(X, EDGES, PAIRS, rng.normal(size=3))
-        E, g, _ = material_bend_element(X[0], X[1], X[2], 0.0, 0.0, A1[0], A2[0], A1[1], A2[1],
-                                        lv, EI, EI, 0.0, 0.0)
+        E, g, _ = material_bend_element(
+            X[0], X[1], X[2], 0.0, 0.0, A1[0], A2[0], A1[1], A2[1], lv, EI, EI, 0.0, 0.0
+        )
 
         def centreline(q):
             Xq, _ = unpack(q)
@@ -101,7 +155,7 @@ def test_isotropic_untwisted_rod_reduces_to_centreline_bending():
             return 0.5 * EI * (kb @ kb) / lv
 
         q = pack(X, np.zeros(2))
-        assert E == pytest.approx(centreline(q), rel=1e-13)
+        assert pytest.approx(centreline(q), rel=1e-13) == E
         assert abs(g[3]) < 1e-12 * np.abs(g).max() and abs(g[7]) < 1e-12 * np.abs(g).max()
         g_fd, _ = fd_gradient_hessian(centreline, q)
         assert rel(g_fd, g) < 1e-8
@@ -111,10 +165,11 @@ def test_twisted_frames_break_the_centreline_reduction():
     rng = np.random.default_rng(5)
     X = random_stencil(rng, 1.0)["X"]
     A1, A2 = initial_frames(X, EDGES, PAIRS, np.array([0.0, 0.0, 1.0]))
-    E, g, _ = material_bend_element(X[0], X[1], X[2], 0.0, 0.4, A1[0], A2[0], A1[1], A2[1],
-                                    1.0, 1.0, 1.0, 0.0, 0.0)
+    E, g, _ = material_bend_element(
+        X[0], X[1], X[2], 0.0, 0.4, A1[0], A2[0], A1[1], A2[1], 1.0, 1.0, 1.0, 0.0, 0.0
+    )
     kb = curvature_binormal(X[1] - X[0], X[2] - X[1])
-    assert E == pytest.approx(0.5 * (kb @ kb) * np.cos(0.2) ** 2, rel=1e-12)
+    assert pytest.approx(0.5 * (kb @ kb) * np.cos(0.2) ** 2, rel=1e-12) == E
     assert abs(g[7]) > 1e-3
 
 
@@ -129,16 +184,18 @@ def test_invariant_under_rigid_motions():
     base = random_stencil(rng, 1.3)
     X, theta, A1, A2 = base["X"], base["theta"], base["A1"], base["A2"]
     args = (0.8, 1.0, 2.0, 0.3, -0.4)
-    E, g, H = material_bend_element(X[0], X[1], X[2], theta[0], theta[1], A1[0], A2[0], A1[1],
-                                    A2[1], *args)
+    E, g, H = material_bend_element(
+        X[0], X[1], X[2], theta[0], theta[1], A1[0], A2[0], A1[1], A2[1], *args
+    )
     R = _rotation(rng)
     shift = rng.normal(size=3)
     Xr, A1r, A2r = X @ R.T + shift, A1 @ R.T, A2 @ R.T
-    Er, gr, Hr = material_bend_element(Xr[0], Xr[1], Xr[2], theta[0], theta[1], A1r[0],
-                                       A2r[0], A1r[1], A2r[1], *args)
+    Er, gr, Hr = material_bend_element(
+        Xr[0], Xr[1], Xr[2], theta[0], theta[1], A1r[0], A2r[0], A1r[1], A2r[1], *args
+    )
     Q = np.zeros((11, 11))  # acts on [x0, theta0, x1, theta1, x2]
     for s in (0, 4, 8):
-        Q[s:s + 3, s:s + 3] = R
+        Q[s : s + 3, s : s + 3] = R
     Q[3, 3] = Q[7, 7] = 1.0
     assert Er == pytest.approx(E, rel=1e-12)
     np.testing.assert_allclose(gr, Q @ g, atol=1e-12 * np.abs(g).max())
@@ -155,22 +212,36 @@ def test_batch_matches_elements():
     voronoi = rng.uniform(0.5, 1.5, s)
     EI1, EI2 = rng.uniform(0.5, 2.0, s), rng.uniform(0.5, 2.0, s)
     kbar = rng.normal(size=(s, 2))
-    E, G, H = material_bend_batch(X, theta, triplets, pairs, A1, A2, voronoi, EI1, EI2, kbar,
-                                  True)
+    E, G, H = material_bend_batch(X, theta, triplets, pairs, A1, A2, voronoi, EI1, EI2, kbar, True)
     total = 0.0
     for k, (a, b, c) in enumerate(triplets):
         i, j = pairs[k]
-        e, g, h = material_bend_element(X[a], X[b], X[c], theta[i], theta[j], A1[i], A2[i],
-                                        A1[j], A2[j], voronoi[k], EI1[k], EI2[k], kbar[k, 0],
-                                        kbar[k, 1])
+        e, g, h = material_bend_element(
+            X[a],
+            X[b],
+            X[c],
+            theta[i],
+            theta[j],
+            A1[i],
+            A2[i],
+            A1[j],
+            A2[j],
+            voronoi[k],
+            EI1[k],
+            EI2[k],
+            kbar[k, 0],
+            kbar[k, 1],
+        )
         total += e
         np.testing.assert_array_equal(G[k], g)
         np.testing.assert_array_equal(H[k], h)
-    assert E == pytest.approx(total, rel=1e-14)
-    E2, G2, H2 = material_bend_batch(X, theta, triplets, pairs, A1, A2, voronoi, 1.5, 0.5,
-                                     kbar, False)
+    assert pytest.approx(total, rel=1e-14) == E
+    E2, G2, H2 = material_bend_batch(
+        X, theta, triplets, pairs, A1, A2, voronoi, 1.5, 0.5, kbar, False
+    )
     assert H2.shape == (0, 11, 11)
-    E3, G3, _ = material_bend_batch(X, theta, triplets, pairs, A1, A2, voronoi,
-                                    np.full(s, 1.5), np.full(s, 0.5), kbar, True)
+    E3, G3, _ = material_bend_batch(
+        X, theta, triplets, pairs, A1, A2, voronoi, np.full(s, 1.5), np.full(s, 0.5), kbar, True
+    )
     assert E2 == E3
     np.testing.assert_array_equal(G2, G3)

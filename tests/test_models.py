@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from gridshell.design.design import paper_design
-from gridshell.mechanics.full import FullModel
 from gridshell.mechanics.centreline import CentrelineModel
+from gridshell.mechanics.full import FullModel
 from gridshell.mechanics.network import gridshell_network
 from gridshell.mechanics.section import Section
 from gridshell.simulation.simulate import SimulationSettings, force_tolerance, simulate
@@ -21,33 +21,48 @@ def network():
 
 
 def _random_state(model, rng):
-    q = model.with_prescribed(np.concatenate([model.network.rest_positions.ravel(),
-                                              np.zeros(model.n_dofs - model.n_position_dofs)]),
-                              0.5)
+    q = model.with_prescribed(
+        np.concatenate(
+            [model.network.rest_positions.ravel(), np.zeros(model.n_dofs - model.n_position_dofs)]
+        ),
+        0.5,
+    )
     q[model.free] += 0.01 * rng.standard_normal(len(model.free))
     return q
 
 
-@pytest.mark.parametrize("make", [lambda n: CentrelineModel(n, Section()),
-                                  lambda n: FullModel(n, Section()),
-                                  lambda n: FullModel(n, Section(radius_2=0.006))],
-                         ids=["centreline", "full isotropic", "full anisotropic"])
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda n: CentrelineModel(n, Section()),
+        lambda n: FullModel(n, Section()),
+        lambda n: FullModel(n, Section(radius_2=0.006)),
+    ],
+    ids=["centreline", "full isotropic", "full anisotropic"],
+)
 def test_assembled_gradient_and_hessian_match_finite_differences(network, make):
     model = make(network)
     rng = np.random.default_rng(1)
     q = _random_state(model, rng)
-    model.commit(q)   # frames are transported from the state where derivatives are taken
+    model.commit(q)  # frames are transported from the state where derivatives are taken
     objective = Potential(model, q)
     x = q[model.free]
     _, grad, hessian = objective(x, True)
     u, v = rng.standard_normal((2, len(x)))
-    energy = lambda y: objective(y, False)[0]
+
+    def energy(y):
+        return objective(y, False)[0]
+
     h = 1e-6
     assert (energy(x + h * u) - energy(x - h * u)) / (2 * h) == pytest.approx(grad @ u, rel=1e-6)
     # mixed second difference of the energy itself: u.H.v (the full model's gradient is exact
     # only at the transport base, so the Hessian is checked against the energy, not gradients)
-    mixed = (energy(x + h * u + h * v) - energy(x + h * u - h * v)
-             - energy(x - h * u + h * v) + energy(x - h * u - h * v)) / (4 * h * h)
+    mixed = (
+        energy(x + h * u + h * v)
+        - energy(x + h * u - h * v)
+        - energy(x - h * u + h * v)
+        + energy(x - h * u - h * v)
+    ) / (4 * h * h)
     assert mixed == pytest.approx(u @ (hessian @ v), rel=1e-5)
 
 
@@ -65,13 +80,15 @@ def test_full_model_relaxes_an_initial_twist_to_the_centreline_equilibrium(netwo
     centreline shape, so the reduction is an attracting equilibrium, not an accident of
     starting at theta = 0."""
     section = Section()
-    centre = simulate(paper_design("hemisphere"),
-                      SimulationSettings(nodes_per_cell=2, force_rtol=1e-9))
+    centre = simulate(
+        paper_design("hemisphere"), SimulationSettings(nodes_per_cell=2, force_rtol=1e-9)
+    )
     model = FullModel(network, section)
     q0 = np.concatenate([network.rest_positions.ravel(), np.zeros(network.n_edges)])
-    q0[model.n_position_dofs:] = 0.3 * np.random.default_rng(2).standard_normal(network.n_edges)
-    q0[model.n_position_dofs:][~np.isin(np.arange(model.n_dofs), model.free)[
-        model.n_position_dofs:]] = 0.0
+    q0[model.n_position_dofs :] = 0.3 * np.random.default_rng(2).standard_normal(network.n_edges)
+    q0[model.n_position_dofs :][
+        ~np.isin(np.arange(model.n_dofs), model.free)[model.n_position_dofs :]
+    ] = 0.0
     bias = model.body_force(np.array([0, 0, section.density * section.area * 9.81]))
     newton = NewtonSettings(force_tol=force_tolerance(network, section, 1e-9))
     out = solve_static(model, q0, bias, StaticSettings(), newton)
@@ -81,8 +98,14 @@ def test_full_model_relaxes_an_initial_twist_to_the_centreline_equilibrium(netwo
 
 
 def test_model_choice():
-    assert simulate(paper_design("hemisphere"),
-                    SimulationSettings(section=Section(radius_2=0.005))).model == "full"
+    assert (
+        simulate(
+            paper_design("hemisphere"), SimulationSettings(section=Section(radius_2=0.005))
+        ).model
+        == "full"
+    )
     with pytest.raises(ValueError, match="isotropic"):
-        simulate(paper_design("hemisphere"),
-                 SimulationSettings(model="centreline", section=Section(radius_2=0.005)))
+        simulate(
+            paper_design("hemisphere"),
+            SimulationSettings(model="centreline", section=Section(radius_2=0.005)),
+        )

@@ -3,7 +3,8 @@ from a saddle."""
 
 import numpy as np
 import pytest
-from scipy.sparse import csc_matrix, diags, random as sparse_random
+from scipy.sparse import csc_matrix, diags
+from scipy.sparse import random as sparse_random
 
 from gridshell.solvers.linalg import factor_symmetric, negative_curvature_direction
 from gridshell.solvers.newton import NewtonSettings, minimise
@@ -35,14 +36,17 @@ def test_negative_curvature_direction(seed):
 def test_minimise_leaves_a_saddle():
     """E = (x² - 1)² + y²: from next to the saddle at the origin, the saddle-escaping step must
     reach a minimum x = ±1 (plain Newton heads for the saddle)."""
+
     def objective(q, want_hessian):
         x, y = q
         e = (x * x - 1) ** 2 + y * y
         g = np.array([4 * x * (x * x - 1), 2 * y])
         h = csc_matrix(np.diag([12 * x * x - 4, 2.0])) if want_hessian else None
         return e, g, h
-    result = minimise(objective, np.array([1e-3, 0.5]),
-                      NewtonSettings(force_tol=1e-10, escape_saddles=True))
+
+    result = minimise(
+        objective, np.array([1e-3, 0.5]), NewtonSettings(force_tol=1e-10, escape_saddles=True)
+    )
     assert result.converged
     assert np.allclose(np.abs(result.q), [1.0, 0.0], atol=1e-8)
     assert result.shifted > 0

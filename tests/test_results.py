@@ -10,13 +10,17 @@ import pytest
 import xarray as xr
 
 from gridshell.design.design import paper_design
-from gridshell.io.datasets import (read_dataset, result_summary, simulation_dataset, to_json,
-                               write_dataset)
+from gridshell.io.datasets import (
+    read_dataset,
+    result_summary,
+    simulation_dataset,
+    to_json,
+    write_dataset,
+)
 from gridshell.simulation.simulate import SimulationSettings, simulate
 from gridshell.solvers.stability import StabilityCertificate
 
-SETTINGS = SimulationSettings(nodes_per_cell=2, snapshots=(0.0, 0.5, 1.0),
-                              smallest_eigenvalue=True)
+SETTINGS = SimulationSettings(nodes_per_cell=2, snapshots=(0.0, 0.5, 1.0), smallest_eigenvalue=True)
 
 
 @pytest.fixture(scope="module")
@@ -57,11 +61,12 @@ def test_content_matches_the_result(ds, run):
     assert int(ds.is_crossing.sum()) == len(net.crossing_nodes)
     ends = np.array([[r[0], r[-1]] for r in net.rods])
     np.testing.assert_array_equal(ds.rod_end_final.values, result.positions[ends])
-    np.testing.assert_allclose(ds.rod_end_initial.values[..., :2],
-                               [rod.footprint_ends for rod in design.layout.rods])
+    np.testing.assert_allclose(
+        ds.rod_end_initial.values[..., :2], [rod.footprint_ends for rod in design.layout.rods]
+    )
     assert int(ds.converged) == int(result.converged)
     assert float(ds.fitness) == result.error.fitness
-    assert ds.fitness.attrs["units"] == "m"          # hemisphere Gamma is in m², R_eq in m
+    assert ds.fitness.attrs["units"] == "m"  # hemisphere Gamma is in m², R_eq in m
     assert ds.snapshot_parameter.attrs["units"] == "1"
     np.testing.assert_array_equal(ds.snapshot_parameter.values, [0.0, 0.5, 1.0])
     assert "min_eigenvalue" in ds
@@ -75,12 +80,21 @@ def test_dynamic_snapshots_are_times(run):
 
 def test_undefined_quantities_are_omitted_not_nan(run):
     result, design = run
-    bare = dataclasses.replace(result, error=None, snapshots=[],
-                               stability=StabilityCertificate(True, "test", None))
+    bare = dataclasses.replace(
+        result, error=None, snapshots=[], stability=StabilityCertificate(True, "test", None)
+    )
     ds = simulation_dataset(bare, design, SETTINGS)
-    for name in ("fitness", "fitness_printed_req", "mean_distance", "max_distance",
-                 "mean_distance_rel", "max_distance_rel", "min_eigenvalue",
-                 "snapshot_positions", "snapshot_parameter"):
+    for name in (
+        "fitness",
+        "fitness_printed_req",
+        "mean_distance",
+        "max_distance",
+        "mean_distance_rel",
+        "max_distance_rel",
+        "min_eigenvalue",
+        "snapshot_positions",
+        "snapshot_parameter",
+    ):
         assert name not in ds.variables
     assert "snapshot" not in ds.dims
     assert "fitness: no target" in result_summary(ds)
@@ -89,12 +103,33 @@ def test_undefined_quantities_are_omitted_not_nan(run):
 def test_provenance_attributes(ds, run):
     _, design = run
     attrs = ds.attrs
-    for key in ("Conventions", "title", "history", "source", "gridshell_version",
-                "numpy_version", "scipy_version", "numba_version", "xarray_version",
-                "target_name", "target_kind", "target_params", "boundary_semi_axes",
-                "rods_per_direction", "final_angle_reading", "model", "model_reason", "solver",
-                "reason", "stability_method", "merged_ends", "constraint_report",
-                "reachability", "settings", "settings_sha256"):
+    for key in (
+        "Conventions",
+        "title",
+        "history",
+        "source",
+        "gridshell_version",
+        "numpy_version",
+        "scipy_version",
+        "numba_version",
+        "xarray_version",
+        "target_name",
+        "target_kind",
+        "target_params",
+        "boundary_semi_axes",
+        "rods_per_direction",
+        "final_angle_reading",
+        "model",
+        "model_reason",
+        "solver",
+        "reason",
+        "stability_method",
+        "merged_ends",
+        "constraint_report",
+        "reachability",
+        "settings",
+        "settings_sha256",
+    ):
         assert key in attrs, key
     assert attrs["Conventions"] == "CF-1.8"
     stamp, command = attrs["history"].split(" ", 1)
@@ -117,7 +152,7 @@ def test_netcdf_round_trip(ds, tmp_path):
     back = read_dataset(path)
     xr.testing.assert_identical(back, ds)
     assert back.attrs == ds.attrs
-    path.unlink()                      # read_dataset closed the file and kept the data
+    path.unlink()  # read_dataset closed the file and kept the data
     assert float(back.wall_time) == float(ds.wall_time)
 
 
@@ -134,9 +169,19 @@ def test_atomic_write_keeps_old_file_and_leaves_no_temp(ds, tmp_path):
 
 def test_summary_names_the_key_figures(ds):
     text = result_summary(ds)
-    for word in ("converged: yes", "iterations", "residual", "fitness (eq. 22)",
-                 "distance to target", "max |axial strain|", "min z", "stable",
-                 "wall time", "DOFs", "model: centreline"):
+    for word in (
+        "converged: yes",
+        "iterations",
+        "residual",
+        "fitness (eq. 22)",
+        "distance to target",
+        "max |axial strain|",
+        "min z",
+        "stable",
+        "wall time",
+        "DOFs",
+        "model: centreline",
+    ):
         assert word in text, word
     assert len(text.splitlines()) <= 24
 

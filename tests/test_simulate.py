@@ -44,8 +44,11 @@ def _mirror_map(rest, transform):
 
 @pytest.mark.parametrize("name", ["x -> -x", "y -> -y", "x <-> y"])
 def test_symmetric_design_gives_symmetric_shape(hemisphere_static, name):
-    flips = {"x -> -x": lambda p: p * [-1, 1, 1], "y -> -y": lambda p: p * [1, -1, 1],
-             "x <-> y": lambda p: p[:, [1, 0, 2]]}
+    flips = {
+        "x -> -x": lambda p: p * [-1, 1, 1],
+        "y -> -y": lambda p: p * [1, -1, 1],
+        "x <-> y": lambda p: p[:, [1, 0, 2]],
+    }
     mirror = flips[name]
     r = hemisphere_static
     index = _mirror_map(r.network.rest_positions, mirror)
@@ -96,16 +99,21 @@ def test_tiny_end_segment(min_end_fraction):
 
 
 HARD_CASES = {
-    "26 rods": lambda: (Design(paper_target("gaussian"), 13,
-                               initial_genes(paper_target("gaussian"), 13)), {}),
+    "26 rods": lambda: (
+        Design(paper_target("gaussian"), 13, initial_genes(paper_target("gaussian"), 13)),
+        {},
+    ),
     "12-gene semi-ellipsoid": lambda: (paper_design("semi-ellipsoid"), {}),
-    "extreme shrink": lambda: (Design(target_from_config("small", {"kind": "hemisphere",
-                                                                   "r_F": 0.15}),
-                                      5, initial_genes(paper_target("hemisphere"), 5)), {}),
-    "slender rod r = 1 mm": lambda: (paper_design("hemisphere"),
-                                     {"section": Section(radius=1e-3)}),
-    "thick rod r = 5 cm": lambda: (paper_design("hemisphere"),
-                                   {"section": Section(radius=0.05)}),
+    "extreme shrink": lambda: (
+        Design(
+            target_from_config("small", {"kind": "hemisphere", "r_F": 0.15}),
+            5,
+            initial_genes(paper_target("hemisphere"), 5),
+        ),
+        {},
+    ),
+    "slender rod r = 1 mm": lambda: (paper_design("hemisphere"), {"section": Section(radius=1e-3)}),
+    "thick rod r = 5 cm": lambda: (paper_design("hemisphere"), {"section": Section(radius=0.05)}),
 }
 
 
@@ -131,24 +139,29 @@ def test_warm_start_reaches_the_same_equilibrium_faster(hemisphere_static):
 
 
 def test_result_says_what_selected_the_branch(hemisphere_static):
-    assert hemisphere_static.selection == ("upward bias gravity 9.81 m/s^2 "
-                                           "(static pre-load and lambda <= 0.3)")
+    assert hemisphere_static.selection == (
+        "upward bias gravity 9.81 m/s^2 (static pre-load and lambda <= 0.3)"
+    )
     genes = np.array(paper_design("hemisphere").genes)
     genes[4] += 1e-3
     warm = simulate(Design(paper_target("hemisphere"), 5, genes), warm_start=hemisphere_static)
     assert warm.selection.startswith("warm start")
-    down = simulate(paper_design("hemisphere"), SimulationSettings(bias_gravity=-2.0,
-                                                                   nodes_per_cell=1))
+    down = simulate(
+        paper_design("hemisphere"), SimulationSettings(bias_gravity=-2.0, nodes_per_cell=1)
+    )
     assert down.selection.startswith("downward bias gravity 2 m/s^2") and down.z_min < 0
     quick = DynamicSettings(total_time=0.02, actuation_time=0.02, relax_steps=1)
-    dynamic = simulate(paper_design("hemisphere"), SimulationSettings(
-        solver="dynamic", nodes_per_cell=1, dynamic=quick))
+    dynamic = simulate(
+        paper_design("hemisphere"),
+        SimulationSettings(solver="dynamic", nodes_per_cell=1, dynamic=quick),
+    )
     assert dynamic.selection == "upward bias gravity 9.81 m/s^2 (t <= 3 s)"
 
 
 def test_imperfection_is_seeded_smooth_and_validated():
-    rest = simulate(paper_design("hemisphere"), SimulationSettings(nodes_per_cell=1)) \
-        .network.rest_positions
+    rest = simulate(
+        paper_design("hemisphere"), SimulationSettings(nodes_per_cell=1)
+    ).network.rest_positions
     a, b = Imperfection(load=1.0, seed=5).field(rest), Imperfection(load=1.0, seed=5).field(rest)
     np.testing.assert_array_equal(a, b)
     assert np.abs(a).max() == pytest.approx(1.0)
@@ -157,8 +170,14 @@ def test_imperfection_is_seeded_smooth_and_validated():
     with pytest.raises(ValueError, match="finite"):
         Imperfection(load=float("inf"))
     settings = SimulationSettings(bias_gravity=0.0, nodes_per_cell=1)
-    runs = [simulate(paper_design("hemisphere"), settings,
-                     imperfection=Imperfection(shape=5e-3, seed=2)) for _ in range(2)]
+    runs = [
+        simulate(
+            paper_design("hemisphere"), settings, imperfection=Imperfection(shape=5e-3, seed=2)
+        )
+        for _ in range(2)
+    ]
     np.testing.assert_array_equal(runs[0].positions, runs[1].positions)
-    assert "initial out-of-plane offset up to 5 mm (seed 2) (static: no pre-load, no bias)" \
+    assert (
+        "initial out-of-plane offset up to 5 mm (seed 2) (static: no pre-load, no bias)"
         in runs[0].selection
+    )

@@ -17,20 +17,29 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 import pytest
 
 from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.design import Design, paper_design
-from gridshell.simulation.equilibria import (find_equilibria, find_equilibria_network, imperfection_trials,
-                                  total_energy)
 from gridshell.design.initial_guess import initial_genes
 from gridshell.mechanics.network import gridshell_network
 from gridshell.mechanics.section import Section
-from gridshell.simulation.simulate import Imperfection, SimulationSettings, simulate, simulate_network
+from gridshell.simulation.equilibria import (
+    find_equilibria,
+    find_equilibria_network,
+    imperfection_trials,
+    total_energy,
+)
+from gridshell.simulation.simulate import (
+    Imperfection,
+    SimulationSettings,
+    simulate,
+    simulate_network,
+)
 from gridshell.solvers.dynamic import DynamicSettings
 from gridshell.surfaces.targets import paper_target, target_from_config
 
@@ -43,11 +52,13 @@ COMBOS = {
     "dynamic-spring-implicit": {"solver": "dynamic", "joint": "spring-implicit"},
     "dynamic-spring-explicit": {"solver": "dynamic", "joint": "spring-explicit"},
 }
-NO_CLAIM = {"dynamic-spring-explicit"}       # lagged springs: clean status only (see docstring)
+NO_CLAIM = {"dynamic-spring-explicit"}  # lagged springs: clean status only (see docstring)
 SLOW = {"dynamic-shared", "dynamic-shared-full", "dynamic-spring-implicit"}
 CENTRELINE = tuple(c for c in COMBOS if "full" not in c)
-FAILURE = re.compile(r"blow-up|stalled|gave up|not converged|not at rest|time step failed|"
-                     r"buckled through|line search|descent|non-finite")
+FAILURE = re.compile(
+    r"blow-up|stalled|gave up|not converged|not at rest|time step failed|"
+    r"buckled through|line search|descent|non-finite"
+)
 
 
 @dataclass(frozen=True)
@@ -102,7 +113,7 @@ def _check_not_merged(result, design, settings, combo):
 
 def _check_stiff_springs(result, design, settings, combo):
     if combo.endswith("implicit"):
-        assert 0 < result.joint_gap < 1e-5            # 100 EI springs hold the joints shut
+        assert 0 < result.joint_gap < 1e-5  # 100 EI springs hold the joints shut
 
 
 def _check_valid_at_bound(result, design, settings, combo):
@@ -150,34 +161,56 @@ def _check_no_bias(result, design, settings, combo):
 
 
 CASES = {
-    "26 rods": Case(lambda: _guess("gaussian", 13),
-                    slow=frozenset({"static-spring-implicit", "static-shared-full"}),
-                    combos=CENTRELINE + ("static-shared-full",)),
-    "semi-ellipsoid Table 2": Case(lambda: paper_design("semi-ellipsoid"),
-                                   combos=tuple(COMBOS), check=_check_unbuildable),
-    "semi-ellipsoid guess": Case(lambda: _guess("semi-ellipsoid", 5), combos=tuple(COMBOS),
-                                 known_failures={"static-shared-full": "buckled through"}),
-    "tiny end stub": Case(tiny_end_design, {"min_end_fraction": 0.0}, combos=tuple(COMBOS),
-                          check=_check_not_merged),
-    "extreme shrink": Case(lambda: Design(target_from_config("small", {"kind": "hemisphere",
-                                                                       "r_F": 0.15}),
-                                          5, initial_genes(paper_target("hemisphere"), 5)),
-                           combos=tuple(COMBOS)),
-    "stiff springs, dt 1e-2": Case(lambda: paper_design("hemisphere"),
-                                   {"spring_stiffness": 100.0,
-                                    "dynamic": DynamicSettings(dt=1e-2, max_dt_cuts=0)},
-                                   combos=("static-spring-implicit", "dynamic-shared",
-                                           "dynamic-spring-implicit", "dynamic-spring-explicit"),
-                                   check=_check_stiff_springs),
-    "slender r 1 mm": Case(lambda: paper_design("hemisphere"),
-                           {"section": Section(radius=1e-3)}, combos=tuple(COMBOS)),
-    "thick r 5 cm": Case(lambda: paper_design("hemisphere"), {"section": Section(radius=0.05)},
-                         combos=tuple(COMBOS)),
+    "26 rods": Case(
+        lambda: _guess("gaussian", 13),
+        slow=frozenset({"static-spring-implicit", "static-shared-full"}),
+        combos=(*CENTRELINE, "static-shared-full"),
+    ),
+    "semi-ellipsoid Table 2": Case(
+        lambda: paper_design("semi-ellipsoid"), combos=tuple(COMBOS), check=_check_unbuildable
+    ),
+    "semi-ellipsoid guess": Case(
+        lambda: _guess("semi-ellipsoid", 5),
+        combos=tuple(COMBOS),
+        known_failures={"static-shared-full": "buckled through"},
+    ),
+    "tiny end stub": Case(
+        tiny_end_design, {"min_end_fraction": 0.0}, combos=tuple(COMBOS), check=_check_not_merged
+    ),
+    "extreme shrink": Case(
+        lambda: Design(
+            target_from_config("small", {"kind": "hemisphere", "r_F": 0.15}),
+            5,
+            initial_genes(paper_target("hemisphere"), 5),
+        ),
+        combos=tuple(COMBOS),
+    ),
+    "stiff springs, dt 1e-2": Case(
+        lambda: paper_design("hemisphere"),
+        {"spring_stiffness": 100.0, "dynamic": DynamicSettings(dt=1e-2, max_dt_cuts=0)},
+        combos=(
+            "static-spring-implicit",
+            "dynamic-shared",
+            "dynamic-spring-implicit",
+            "dynamic-spring-explicit",
+        ),
+        check=_check_stiff_springs,
+    ),
+    "slender r 1 mm": Case(
+        lambda: paper_design("hemisphere"), {"section": Section(radius=1e-3)}, combos=tuple(COMBOS)
+    ),
+    "thick r 5 cm": Case(
+        lambda: paper_design("hemisphere"), {"section": Section(radius=0.05)}, combos=tuple(COMBOS)
+    ),
     "at the GC5a bound": Case(gc5_bound_design, check=_check_valid_at_bound),
     "near-coincident rods": Case(near_coincident_design, check=_check_degenerate),
     "multistable": Case(lambda: _guess("gaussian", 5), check=_check_multistable),
-    "no upward bias": Case(lambda: paper_design("hemisphere"), {"bias_gravity": 0.0},
-                           combos=tuple(COMBOS), check=_check_no_bias),
+    "no upward bias": Case(
+        lambda: paper_design("hemisphere"),
+        {"bias_gravity": 0.0},
+        combos=tuple(COMBOS),
+        check=_check_no_bias,
+    ),
 }
 
 
@@ -185,8 +218,9 @@ def _params():
     for name, case in CASES.items():
         for combo in case.combos:
             slow = combo in SLOW or combo in case.slow
-            yield pytest.param(name, combo, id=f"{name} | {combo}",
-                               marks=[pytest.mark.slow] if slow else [])
+            yield pytest.param(
+                name, combo, id=f"{name} | {combo}", marks=[pytest.mark.slow] if slow else []
+            )
 
 
 def settings_for(case: Case, combo: str) -> SimulationSettings:
@@ -222,21 +256,32 @@ def test_hard_case(case, combo):
 
 def test_explicit_springs_blow_up_cleanly_at_stiff_k():
     """What the table's explicit runs show, pinned: a blow-up, reported, at the last good state."""
-    result = simulate(paper_design("hemisphere"), SimulationSettings(
-        solver="dynamic", joint="spring-explicit", spring_stiffness=100.0))
+    result = simulate(
+        paper_design("hemisphere"),
+        SimulationSettings(solver="dynamic", joint="spring-explicit", spring_stiffness=100.0),
+    )
     assert not result.converged and "blow-up" in result.reason
     assert not result.stability.stable and "did not converge" in result.stability.method
     assert np.abs(result.positions).max() < 10.0 * np.abs(result.network.rest_positions).max()
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"solver": "static", "joint": "spring-explicit"}, "needs solver='dynamic'"),
-    ({"solver": "implicit"}, "unknown solver"),
-    ({"joint": "glue"}, "unknown joint"),
-    ({"model": "beam"}, "unknown model"),
-    ({"joint": "spring-implicit", "spring_stiffness": -1.0}, "spring_stiffness"),
-], ids=["explicit spring with the static solver", "unknown solver", "unknown joint",
-        "unknown model", "negative k_s"])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"solver": "static", "joint": "spring-explicit"}, "needs solver='dynamic'"),
+        ({"solver": "implicit"}, "unknown solver"),
+        ({"joint": "glue"}, "unknown joint"),
+        ({"model": "beam"}, "unknown model"),
+        ({"joint": "spring-implicit", "spring_stiffness": -1.0}, "spring_stiffness"),
+    ],
+    ids=[
+        "explicit spring with the static solver",
+        "unknown solver",
+        "unknown joint",
+        "unknown model",
+        "negative k_s",
+    ],
+)
 def test_unsupported_combination_raises(kwargs, message):
     with pytest.raises(ValueError, match=message):
         SimulationSettings(**kwargs)
@@ -251,16 +296,20 @@ def test_centreline_model_with_an_elliptic_section_raises():
 def test_network_joint_mismatch_raises():
     layout = paper_design("hemisphere").layout
     with pytest.raises(ValueError, match="joint='spring'"):
-        simulate_network(gridshell_network(layout, 2), SimulationSettings(
-            joint="spring-implicit", nodes_per_cell=2))
+        simulate_network(
+            gridshell_network(layout, 2),
+            SimulationSettings(joint="spring-implicit", nodes_per_cell=2),
+        )
 
 
 # --- multistability --------------------------------------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def hemisphere_search():
-    return find_equilibria(paper_design("hemisphere"), SimulationSettings(nodes_per_cell=2),
-                           imperfections=2, seed=0)
+    return find_equilibria(
+        paper_design("hemisphere"), SimulationSettings(nodes_per_cell=2), imperfections=2, seed=0
+    )
 
 
 def test_hemisphere_has_only_the_upward_shell_and_its_mirror(hemisphere_search):
@@ -278,20 +327,32 @@ def test_hemisphere_has_only_the_upward_shell_and_its_mirror(hemisphere_search):
 
 
 def test_search_is_reproducible(hemisphere_search):
-    again = find_equilibria(paper_design("hemisphere"), SimulationSettings(nodes_per_cell=2),
-                            imperfections=2, seed=0)
-    assert again.table().drop(columns="energy [J]").equals(
-        hemisphere_search.table().drop(columns="energy [J]"))
-    for a, b in zip(again.equilibria, hemisphere_search.equilibria):
+    again = find_equilibria(
+        paper_design("hemisphere"), SimulationSettings(nodes_per_cell=2), imperfections=2, seed=0
+    )
+    assert (
+        again.table()
+        .drop(columns="energy [J]")
+        .equals(hemisphere_search.table().drop(columns="energy [J]"))
+    )
+    for a, b in zip(again.equilibria, hemisphere_search.equilibria, strict=True):
         assert a.energy == pytest.approx(b.energy, rel=1e-12)
         np.testing.assert_allclose(a.positions, b.positions, atol=1e-12)
 
 
 def test_trials_are_seeded_and_extend():
     short, long = imperfection_trials(2, seed=3), imperfection_trials(5, seed=3)
-    assert long[:len(short)] == short
-    assert [t.label for t in long] == ["bias +9.81", "bias -9.81", "no bias", "load#1",
-                                       "shape#2", "load#3", "shape#4", "load#5"]
+    assert long[: len(short)] == short
+    assert [t.label for t in long] == [
+        "bias +9.81",
+        "bias -9.81",
+        "no bias",
+        "load#1",
+        "shape#2",
+        "load#3",
+        "shape#4",
+        "load#5",
+    ]
     assert imperfection_trials(2, seed=4)[3] != short[3]
     assert all(t.bias_gravity == 0.0 for t in long[2:])
     with pytest.raises(ValueError, match=">= 0"):
@@ -301,8 +362,12 @@ def test_trials_are_seeded_and_extend():
 def test_same_equilibrium_needs_both_energy_and_shape_within_tolerance(hemisphere_search):
     """Equal energies are not enough: the mirror image (1 m away) is a separate equilibrium
     until the shape tolerance exceeds that distance."""
-    loose = find_equilibria(paper_design("hemisphere"), SimulationSettings(nodes_per_cell=2),
-                            imperfections=0, distance_tol=2.0)
+    loose = find_equilibria(
+        paper_design("hemisphere"),
+        SimulationSettings(nodes_per_cell=2),
+        imperfections=0,
+        distance_tol=2.0,
+    )
     assert len(loose.equilibria) == 1 and loose.equilibria[0].count == 3
 
 
@@ -310,8 +375,10 @@ def test_fig9_scene_is_multistable_with_the_static_solver():
     """Fig. 9 scene (4 edges per cell): the upward bias selects the symmetric dome (523.7 J); the
     unbiased run leaves the flat saddle for a lower, asymmetric one (503.9 J), both stable."""
     from gridshell.studies.joint_methods import scene_network
-    search = find_equilibria_network(scene_network(4, "shared"), SimulationSettings(),
-                                     imperfections=0)
+
+    search = find_equilibria_network(
+        scene_network(4, "shared"), SimulationSettings(), imperfections=0
+    )
     energies = [round(eq.energy, 1) for eq in search.equilibria]
     assert energies[0] == pytest.approx(503.9, abs=0.1) and 523.7 in energies
     default = search.equilibria[search.default_index]
@@ -329,8 +396,11 @@ def test_imperfect_runs_break_the_symmetry_and_record_it():
     assert "random out-of-plane load up to 9.81 m/s^2 (seed 1)" in result.selection
     assert total_energy(result) == pytest.approx(sum(result.energies.values()))
     flipped = simulate(design, settings, imperfection=Imperfection(load=-9.81, seed=1))
-    assert result.z_min >= 0.0 > flipped.z_min       # the load's sign picks up or down
+    assert result.z_min >= 0.0 > flipped.z_min  # the load's sign picks up or down
     np.testing.assert_allclose(flipped.positions * [1, 1, -1], result.positions, atol=1e-9)
     with pytest.raises(ValueError, match="bias_gravity = 0"):
-        simulate(design, dataclasses.replace(settings, bias_gravity=9.81),
-                 imperfection=Imperfection(shape=1e-3))
+        simulate(
+            design,
+            dataclasses.replace(settings, bias_gravity=9.81),
+            imperfection=Imperfection(shape=1e-3),
+        )

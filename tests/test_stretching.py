@@ -1,5 +1,7 @@
 """Stretching energy: finite-difference, invariance and batching checks."""
 
+from functools import partial
+
 import numpy as np
 import pytest
 
@@ -48,8 +50,8 @@ def test_gradient_and_hessian_match_finite_differences(ratio):
         energy, grad, hess = stretch_element(x0, x1, rest, EA)
         h = 1e-6 * rest
         assert energy == pytest.approx(0.5 * EA * (ratio - 1) ** 2 * rest, rel=1e-12)
-        assert _rel(_central_difference(lambda z: _energy(z, rest), y, h), grad) < 1e-6
-        assert _rel(_central_difference(lambda z: _grad(z, rest), y, h), hess) < 1e-6
+        assert _rel(_central_difference(partial(_energy, rest=rest), y, h), grad) < 1e-6
+        assert _rel(_central_difference(partial(_grad, rest=rest), y, h), hess) < 1e-6
 
 
 def test_hessian_is_exact_on_edge_vector_and_indefinite_in_compression():

@@ -6,21 +6,39 @@ import pytest
 
 from gridshell.cli import main
 from gridshell.io.datasets import read_dataset
-from gridshell.studies.accuracy import (DEFAULT_SETTING, FAILED, OK, STATUSES, AccuracyStudy,
-                                        Setting, annotate, chosen_table, choose_default,
-                                        fit_power_law, pareto_front, pareto_table,
-                                        planned_settings)
+from gridshell.studies.accuracy import (
+    DEFAULT_SETTING,
+    FAILED,
+    OK,
+    STATUSES,
+    AccuracyStudy,
+    Setting,
+    annotate,
+    choose_default,
+    chosen_table,
+    fit_power_law,
+    pareto_front,
+    pareto_table,
+    planned_settings,
+)
 
-FILES = ("accuracy.nc", "accuracy.png", "accuracy.pdf", "accuracy_cost.png",
-         "accuracy_cost.pdf", "accuracy_pareto.csv", "accuracy_pareto.md",
-         "accuracy_chosen.csv", "accuracy_chosen.md")
+FILES = (
+    "accuracy.nc",
+    "accuracy.png",
+    "accuracy.pdf",
+    "accuracy_cost.png",
+    "accuracy_cost.pdf",
+    "accuracy_pareto.csv",
+    "accuracy_pareto.md",
+    "accuracy_chosen.csv",
+    "accuracy_chosen.md",
+)
 
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("accuracy")
-    assert main(["study", "accuracy", "--quick", "--targets", "hemisphere", "--out",
-                 str(out)]) == 0
+    assert main(["study", "accuracy", "--quick", "--targets", "hemisphere", "--out", str(out)]) == 0
     return out
 
 
@@ -34,8 +52,13 @@ def test_cli_writes_dataset_figures_and_tables(quick, ds):
         assert (quick / name).stat().st_size > 0, name
     for name in list(ds.data_vars) + list(ds.coords):
         assert {"units", "long_name"} <= set(ds[name].attrs), name
-    assert {"max_distance_m", "fitness_rtol", "threshold_reason", "study",
-            "reference_setting"} <= set(ds.attrs)
+    assert {
+        "max_distance_m",
+        "fitness_rtol",
+        "threshold_reason",
+        "study",
+        "reference_setting",
+    } <= set(ds.attrs)
     assert list(ds.target.values) == ["hemisphere"]
     assert ds.status.attrs["flag_meanings"].split() == list(STATUSES)
     default = int(ds.default_run)
@@ -58,7 +81,7 @@ def test_failed_run_is_recorded_not_dropped(ds):
     assert int(ds.status[0, run]) == FAILED
     assert "blow-up" in str(ds.reason.values[0, run])
     assert np.isfinite(float(ds.wall_time[0, run])) and float(ds.wall_time[0, run]) > 0
-    assert np.isnan(float(ds.max_distance[0, run]))          # no answer, no fake error
+    assert np.isnan(float(ds.max_distance[0, run]))  # no answer, no fake error
     assert not int(ds.on_front[0, run]) and not int(ds.on_front_fitness[0, run])
 
 
@@ -70,7 +93,7 @@ def test_front_and_choice_never_contain_failed_or_nan(ds):
     ds["status"][0, cheapest] = FAILED
     ds["max_distance"][0, cheapest] = np.nan
     ds["fitness_rel_error"][0, cheapest] = np.nan
-    ds.attrs["max_distance_m"], ds.attrs["fitness_rtol"] = 1.0, 10.0    # everything else ok
+    ds.attrs["max_distance_m"], ds.attrs["fitness_rtol"] = 1.0, 10.0  # everything else ok
     ds = annotate(ds)
     assert not int(ds.on_front[0, cheapest])
     chosen = int(ds.chosen_run)
@@ -83,17 +106,18 @@ def test_front_and_choice_never_contain_failed_or_nan(ds):
 
 
 def _dominates(cost, error, j, i):
-    return cost[j] <= cost[i] and error[j] <= error[i] and (cost[j] < cost[i]
-                                                            or error[j] < error[i])
+    return (
+        cost[j] <= cost[i] and error[j] <= error[i] and (cost[j] < cost[i] or error[j] < error[i])
+    )
 
 
 def test_pareto_front_is_non_dominated_and_complete():
     rng = np.random.default_rng(1)
     cost, error = rng.lognormal(size=60), rng.lognormal(size=60)
-    cost[5], error[7] = 1e-3, 1e-3                      # a cheapest and a most accurate point
+    cost[5], error[7] = 1e-3, 1e-3  # a cheapest and a most accurate point
     valid = np.ones(60, dtype=bool)
     valid[11] = False
-    cost[11], error[11] = 1e-9, 1e-9                    # invalid: dominates nothing
+    cost[11], error[11] = 1e-9, 1e-9  # invalid: dominates nothing
     error[13] = np.nan
     front = pareto_front(cost, error, valid)
     assert front[5] and front[7] and not front[11] and not front[13]
@@ -117,8 +141,7 @@ def test_pareto_front_of_the_study(ds):
 
 
 def test_choose_default_respects_threshold_and_picks_cheapest(ds):
-    dist, fit, wall = (ds[v].values[0] for v in ("max_distance", "fitness_rel_error",
-                                                 "wall_time"))
+    dist, fit, wall = (ds[v].values[0] for v in ("max_distance", "fitness_rel_error", "wall_time"))
     ok = ds.status.values[0] == OK
     for d_max, f_max in ((1e-3, 0.05), (4e-3, 0.4), (0.1, 1.0)):
         chosen = choose_default(ds, d_max, f_max)
@@ -136,10 +159,10 @@ def test_choose_default_respects_threshold_and_picks_cheapest(ds):
 def test_fit_power_law_recovers_exponent():
     rng = np.random.default_rng(0)
     x = np.geomspace(500, 4000, 6)
-    y = 2e-6 * x ** 1.7 * np.exp(rng.normal(0, 0.01, x.size))
+    y = 2e-6 * x**1.7 * np.exp(rng.normal(0, 0.01, x.size))
     p, c = fit_power_law(x, y)
     assert p == pytest.approx(1.7, abs=0.03) and c == pytest.approx(2e-6, rel=0.3)
-    y[2] = np.nan                                       # a failed point is ignored
+    y[2] = np.nan  # a failed point is ignored
     assert fit_power_law(x, y)[0] == pytest.approx(1.7, abs=0.03)
     assert np.isnan(fit_power_law([1000.0], [0.1])[0])
 
@@ -160,8 +183,8 @@ def test_plan_and_settings():
 def test_pareto_front_resolution_drops_negligible_gains():
     rng = np.random.default_rng(2)
     cost, error = rng.lognormal(size=80), rng.lognormal(size=80)
-    cost[3], error[3] = 2.0, 1e-3                       # most accurate ...
-    cost[4], error[4] = 1.5, 1.005e-3                   # ... but a cheaper one is within 1 %
+    cost[3], error[3] = 2.0, 1e-3  # most accurate ...
+    cost[4], error[4] = 1.5, 1.005e-3  # ... but a cheaper one is within 1 %
     exact, coarse = pareto_front(cost, error), pareto_front(cost, error, resolution=0.01)
     assert exact[3] and exact[4] and not coarse[3] and coarse[4]
     assert np.all(exact[coarse]) and coarse[np.argmin(cost)]

@@ -10,13 +10,25 @@ from gridshell.pipeline import study
 ROOT = Path(__file__).resolve().parents[1]
 
 CONFIG = {
-    "targets": {"g": {"surface": {"kind": "gaussian"}, "rods": [10, 26],
-                      "search": {"fitness": {"nodes_per_cell": 4}},
-                      "search_by_rods": [{"rods": [26], "search": {
-                          "fitness": {"nodes_per_cell": 2}, "cmaes": {"max_evaluations": 9}}}]},
-                "h": {"surface": {"kind": "hemisphere", "r_F": 0.4}, "rods": [10]}},
-    "search": {"refine": True, "fitness": {"nodes_per_cell": 8, "strain_limit": 0.01},
-               "cmaes": {"max_evaluations": 5}},
+    "targets": {
+        "g": {
+            "surface": {"kind": "gaussian"},
+            "rods": [10, 26],
+            "search": {"fitness": {"nodes_per_cell": 4}},
+            "search_by_rods": [
+                {
+                    "rods": [26],
+                    "search": {"fitness": {"nodes_per_cell": 2}, "cmaes": {"max_evaluations": 9}},
+                }
+            ],
+        },
+        "h": {"surface": {"kind": "hemisphere", "r_F": 0.4}, "rods": [10]},
+    },
+    "search": {
+        "refine": True,
+        "fitness": {"nodes_per_cell": 8, "strain_limit": 0.01},
+        "cmaes": {"max_evaluations": 5},
+    },
 }
 
 
@@ -30,7 +42,7 @@ def test_rod_count_overrides_merge_after_the_target_overrides():
 
 def test_table2_designs_only_for_paper_targets_with_the_paper_parameters():
     config = dict(CONFIG, run_targets=None)
-    assert study.table2_targets(config) == ["g"]     # "h" changes r_F
+    assert study.table2_targets(config) == ["g"]  # "h" changes r_F
 
 
 def test_default_config_lets_cmaes_rank_infeasible_designs():

@@ -5,8 +5,14 @@ import pytest
 
 from gridshell.cli import main
 from gridshell.io.datasets import read_dataset
-from gridshell.studies.joint_methods import (FAILED, OUTCOMES, WRONG, SolverStudy, plot_solver_study,
-                                       study_table)
+from gridshell.studies.joint_methods import (
+    FAILED,
+    OUTCOMES,
+    WRONG,
+    SolverStudy,
+    plot_solver_study,
+    study_table,
+)
 
 
 @pytest.fixture(scope="module")
@@ -25,16 +31,20 @@ def test_quick_study_writes_dataset_and_figure(quick_study, capsys):
     for name in list(ds.data_vars) + list(ds.coords):
         assert {"units", "long_name"} <= set(ds[name].attrs), name
     outcome = {m: OUTCOMES[int(ds.outcome.sel({"method": m}).max())] for m in ds.method.values}
-    assert outcome == {"spring-explicit": "failed", "spring-implicit": "correct",
-                       "shared": "correct"}
+    assert outcome == {
+        "spring-explicit": "failed",
+        "spring-implicit": "correct",
+        "shared": "correct",
+    }
     assert np.all(ds.wall_time > 0) and float(ds.total_wall_time) > 0
-    assert int(ds.dofs.sel({"method": "spring-implicit"}).max()) \
-        == int(ds.reference_dofs[0]) + 3 * 25                  # 25 crossings, 3 DOFs more each
+    assert (
+        int(ds.dofs.sel({"method": "spring-implicit"}).max()) == int(ds.reference_dofs[0]) + 3 * 25
+    )  # 25 crossings, 3 DOFs more each
 
 
 def test_table_and_figure_show_every_outcome(quick_study):
     ds = read_dataset(quick_study / "solvers.nc")
-    ds["outcome"][{"method": 0}] = WRONG                         # exercise the hatched bar
+    ds["outcome"][{"method": 0}] = WRONG  # exercise the hatched bar
     ds["outcome"][{"method": 1}] = FAILED
     table = study_table(ds)
     assert list(table.outcome) == ["wrong", "failed", "correct"]

@@ -7,19 +7,18 @@ from gridshell.design.design import paper_design
 from gridshell.mechanics.centreline import CentrelineModel
 from gridshell.mechanics.network import gridshell_network
 from gridshell.mechanics.section import Section
-from gridshell.simulation.simulate import SimulationSettings, simulate
 from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
+from gridshell.simulation.simulate import SimulationSettings, simulate
 
 
-@pytest.mark.parametrize("name, order", [("hemisphere", 8), ("gaussian", 8),
-                                         ("semi-ellipsoid", 4)])
+@pytest.mark.parametrize("name, order", [("hemisphere", 8), ("gaussian", 8), ("semi-ellipsoid", 4)])
 def test_group_order(name, order):
     assert len(symmetry_group(gridshell_network(paper_design(name).layout, 2))) == order
 
 
 def test_perturbed_network_has_no_symmetry():
     network = gridshell_network(paper_design("hemisphere").layout, 2)
-    network.fixed_final[0, 0] += 1e-3            # one end moved: the mirrors no longer hold
+    network.fixed_final[0, 0] += 1e-3  # one end moved: the mirrors no longer hold
     assert len(symmetry_group(network)) == 1
 
 

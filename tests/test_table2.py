@@ -15,8 +15,13 @@ from gridshell.design.design import paper_design, paper_reference
 from gridshell.simulation.simulate import simulate
 
 FIXTURE = Path(__file__).parent / "data" / "table2.json"
-CASES = [("hemisphere", "polar"), ("paraboloid", "polar"), ("gaussian", "polar"),
-         ("semi-ellipsoid", "polar"), ("semi-ellipsoid", "parametric")]
+CASES = [
+    ("hemisphere", "polar"),
+    ("paraboloid", "polar"),
+    ("gaussian", "polar"),
+    ("semi-ellipsoid", "polar"),
+    ("semi-ellipsoid", "parametric"),
+]
 
 
 def measure(name: str, reading: str) -> dict:
@@ -24,10 +29,15 @@ def measure(name: str, reading: str) -> dict:
     r = simulate(design)
     assert np.all(np.isfinite(r.positions))
     return {
-        "converged": r.converged, "stable": r.stability.stable, "gc7_ok": r.gc7_ok,
-        "z_min": r.z_min, "max_strain": r.max_strain, "fitness": r.error.fitness,
+        "converged": r.converged,
+        "stable": r.stability.stable,
+        "gc7_ok": r.gc7_ok,
+        "z_min": r.z_min,
+        "max_strain": r.max_strain,
+        "fitness": r.error.fitness,
         "fitness_printed_req": r.error.fitness_printed_req,
-        "mean_distance": r.error.mean_distance, "max_distance": r.error.max_distance,
+        "mean_distance": r.error.mean_distance,
+        "max_distance": r.error.max_distance,
         "reachability": design.reachability().worst_ratio,
     }
 
@@ -57,8 +67,10 @@ def test_table2_all_converge_and_report_against_paper(measured, capsys):
     for case, v in measured.items():
         assert v["converged"], case
         name = case.split("/")[0]
-        lines.append(f"{case:28s} {v['fitness']:8.4f} {paper[name]['final']:7.3f} "
-                     f"{1e3 * v['mean_distance']:6.2f}mm {100 * v['max_strain']:9.1f}%")
+        lines.append(
+            f"{case:28s} {v['fitness']:8.4f} {paper[name]['final']:7.3f} "
+            f"{1e3 * v['mean_distance']:6.2f}mm {100 * v['max_strain']:9.1f}%"
+        )
     with capsys.disabled():
         print("\n" + "\n".join(lines))
     # designs that pass reachability are built without stretching the rods

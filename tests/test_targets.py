@@ -35,7 +35,8 @@ def _half_ellipsoid_area(a, b, c):
     phi = math.acos(s / p)
     m = p**2 * (q**2 - s**2) / (q**2 * (p**2 - s**2))
     full = 2 * math.pi * s**2 + 2 * math.pi * p * q / math.sin(phi) * (
-        special.ellipeinc(phi, m) * math.sin(phi) ** 2 + special.ellipkinc(phi, m) * math.cos(phi) ** 2
+        special.ellipeinc(phi, m) * math.sin(phi) ** 2
+        + special.ellipkinc(phi, m) * math.cos(phi) ** 2
     )
     return full / 2
 
@@ -73,7 +74,9 @@ def test_symmetry_flag(targets):
 
 
 def test_unknown_paper_target_is_rejected():
-    with pytest.raises(ValueError, match=r"'cone'.*hemisphere, paraboloid, gaussian, semi-ellipsoid"):
+    with pytest.raises(
+        ValueError, match=r"'cone'.*hemisphere, paraboloid, gaussian, semi-ellipsoid"
+    ):
         paper_target("cone")
 
 
@@ -157,13 +160,17 @@ def test_formula_target_height_and_gradient(targets):
     t = targets["formula"]
     rng = np.random.default_rng(3)
     x, y = rng.uniform(-0.4, 0.4, 30), rng.uniform(-0.25, 0.25, 30)
-    expected = 0.3 * np.cos(np.pi * x / 1.2) * np.cos(np.pi * y / 0.8) * (1 - x**2 / 0.36 - y**2 / 0.16)
+    expected = (
+        0.3 * np.cos(np.pi * x / 1.2) * np.cos(np.pi * y / 0.8) * (1 - x**2 / 0.36 - y**2 / 0.16)
+    )
     np.testing.assert_allclose(t.height(x, y), expected, rtol=1e-13)
     d = 1e-6
     fx, fy = t.height_gradient(x, y)
     np.testing.assert_allclose(fx, (t.height(x + d, y) - t.height(x - d, y)) / (2 * d), atol=1e-8)
     np.testing.assert_allclose(fy, (t.height(x, y + d) - t.height(x, y - d)) / (2 * d), atol=1e-8)
-    np.testing.assert_allclose(t.residual(np.column_stack([x, y, expected + 0.01])), -0.01, atol=1e-14)
+    np.testing.assert_allclose(
+        t.residual(np.column_stack([x, y, expected + 0.01])), -0.01, atol=1e-14
+    )
 
 
 # -- residual, height, gradient ----------------------------------------------
@@ -209,8 +216,12 @@ def test_gradients_match_finite_differences(targets):
         x, y = t.a * rho * np.cos(ang), t.b * rho * np.sin(ang)
         d = 1e-6
         fx, fy = t.height_gradient(x, y)
-        np.testing.assert_allclose(fx, (t.height(x + d, y) - t.height(x - d, y)) / (2 * d), atol=1e-7)
-        np.testing.assert_allclose(fy, (t.height(x, y + d) - t.height(x, y - d)) / (2 * d), atol=1e-7)
+        np.testing.assert_allclose(
+            fx, (t.height(x + d, y) - t.height(x - d, y)) / (2 * d), atol=1e-7
+        )
+        np.testing.assert_allclose(
+            fy, (t.height(x, y + d) - t.height(x, y - d)) / (2 * d), atol=1e-7
+        )
         gx, gy = t.height_gradient(2 * t.a, 0.0)
         assert gx == 0.0 and gy == 0.0
 
@@ -224,7 +235,9 @@ def test_hemisphere_integrals(targets):
     assert t.volume() == pytest.approx(2 / 3 * math.pi * R**3, rel=1e-9)
     assert t.equivalent_radius() == pytest.approx(R, rel=1e-9)
     assert t.equivalent_radius("text") == pytest.approx(R, rel=1e-9)
-    assert t.initial_footprint_semi_axes() == pytest.approx((math.sqrt(2) * R, math.sqrt(2) * R), rel=1e-9)
+    assert t.initial_footprint_semi_axes() == pytest.approx(
+        (math.sqrt(2) * R, math.sqrt(2) * R), rel=1e-9
+    )
 
 
 def test_paraboloid_integrals(targets):
@@ -260,8 +273,12 @@ def test_semi_ellipsoid_integrals(axes):
 def test_equivalent_radius_readings(targets):
     for t in targets.values():
         v = t.volume()
-        assert t.equivalent_radius("text") == pytest.approx((3 * v / (2 * math.pi)) ** (1 / 3), rel=1e-12)
-        assert t.equivalent_radius("printed") == pytest.approx((1.5 * math.pi * v) ** (1 / 3), rel=1e-12)
+        assert t.equivalent_radius("text") == pytest.approx(
+            (3 * v / (2 * math.pi)) ** (1 / 3), rel=1e-12
+        )
+        assert t.equivalent_radius("printed") == pytest.approx(
+            (1.5 * math.pi * v) ** (1 / 3), rel=1e-12
+        )
         assert t.equivalent_radius("printed") > 1.5 * t.equivalent_radius("text")
     with pytest.raises(ValueError, match="reading"):
         targets["hemisphere"].equivalent_radius("eq21")

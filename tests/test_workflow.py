@@ -13,8 +13,13 @@ SMOKE = ROOT / "config" / "smoke.yaml"
 
 
 def snakemake(*args, cwd=ROOT, timeout=600):
-    return subprocess.run([str(SNAKEMAKE), "-s", str(ROOT / "Snakefile"), *map(str, args)],
-                          cwd=cwd, capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [str(SNAKEMAKE), "-s", str(ROOT / "Snakefile"), *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def test_lint_is_clean():
@@ -25,9 +30,17 @@ def test_lint_is_clean():
 def test_dry_run_of_the_default_config():
     run = snakemake("-n", "-c2", "--forceall", "--directory", ROOT)
     assert run.returncode == 0, run.stderr
-    for rule in ("initial_guess", "inverse_design", "reference_simulation", "design_figures",
-                 "rod_study_figure", "optimizer_figure", "tables", "solver_study",
-                 "accuracy_study"):
+    for rule in (
+        "initial_guess",
+        "inverse_design",
+        "reference_simulation",
+        "design_figures",
+        "rod_study_figure",
+        "optimizer_figure",
+        "tables",
+        "solver_study",
+        "accuracy_study",
+    ):
         assert rule in run.stdout
 
 
@@ -74,8 +87,11 @@ def test_changing_one_target_reruns_only_its_chain(smoke, tmp_path):
     changed.write_text(yaml.safe_dump(config))
     run = snakemake("-n", "-c2", "--configfile", changed, "--directory", smoke)
     assert run.returncode == 0, run.stderr
-    jobs = [line.split()[1].removeprefix("results/design/") for line in
-            run.stdout.splitlines() if line.startswith("    output: results/design/")]
+    jobs = [
+        line.split()[1].removeprefix("results/design/")
+        for line in run.stdout.splitlines()
+        if line.startswith("    output: results/design/")
+    ]
     assert jobs and all(j.startswith("dome_") for j in jobs)
 
 
@@ -87,23 +103,47 @@ def _bad_config(tmp_path, change) -> subprocess.CompletedProcess:
     return snakemake("-c2", "--configfile", path, "--directory", tmp_path)
 
 
-@pytest.mark.parametrize("change, words", [
-    (lambda c: c["search"].update(popsize=5), ["popsize", "Additional properties"]),
-    (lambda c: c["search"]["cmaes"].update(max_evaluations="many"), ["max_evaluations", "many"]),
-    (lambda c: c["targets"]["dome"].update(rods=[12]), ["rods", "12"]),
-    (lambda c: c["targets"]["dome"]["surface"].update(formula="0.3*cos(pi*sqrt(x**2 + y**2)"),
-     ["targets.dome.surface"]),
-    (lambda c: c["targets"]["dome"]["search"].update(ga={"population": 3}), ["population"]),
-    (lambda c: c.update(run_targets=["dom"]), ["run_targets", "dom"]),
-    (lambda c: c["targets"]["dome"].update(
-        search_by_rods=[{"rods": [14], "search": {"refine": False}}]),
-     ["targets.dome.search_by_rods[0].rods", "[14]"]),
-    (lambda c: c["targets"]["dome"].update(
-        search_by_rods=[{"rods": [10], "search": {"cmaes": {"max_evaluations": 0}}}]),
-     ["targets.dome.search_by_rods (10 rods).cmaes", "max_evaluations"]),
-], ids=["unknown-key", "wrong-type", "even-rods-per-direction", "bad-formula",
-        "unknown-override-key", "unknown-target", "rods-override-for-unknown-rods",
-        "bad-rods-override"])
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        (lambda c: c["search"].update(popsize=5), ["popsize", "Additional properties"]),
+        (
+            lambda c: c["search"]["cmaes"].update(max_evaluations="many"),
+            ["max_evaluations", "many"],
+        ),
+        (lambda c: c["targets"]["dome"].update(rods=[12]), ["rods", "12"]),
+        (
+            lambda c: c["targets"]["dome"]["surface"].update(
+                formula="0.3*cos(pi*sqrt(x**2 + y**2)"
+            ),
+            ["targets.dome.surface"],
+        ),
+        (lambda c: c["targets"]["dome"]["search"].update(ga={"population": 3}), ["population"]),
+        (lambda c: c.update(run_targets=["dom"]), ["run_targets", "dom"]),
+        (
+            lambda c: c["targets"]["dome"].update(
+                search_by_rods=[{"rods": [14], "search": {"refine": False}}]
+            ),
+            ["targets.dome.search_by_rods[0].rods", "[14]"],
+        ),
+        (
+            lambda c: c["targets"]["dome"].update(
+                search_by_rods=[{"rods": [10], "search": {"cmaes": {"max_evaluations": 0}}}]
+            ),
+            ["targets.dome.search_by_rods (10 rods).cmaes", "max_evaluations"],
+        ),
+    ],
+    ids=[
+        "unknown-key",
+        "wrong-type",
+        "even-rods-per-direction",
+        "bad-formula",
+        "unknown-override-key",
+        "unknown-target",
+        "rods-override-for-unknown-rods",
+        "bad-rods-override",
+    ],
+)
 def test_bad_config_fails_before_any_job(tmp_path, change, words):
     run = _bad_config(tmp_path, change)
     output = run.stdout + run.stderr

@@ -18,15 +18,25 @@ from gridshell.design.design import Design, paper_design, paper_reference
 from gridshell.design.genes import rods_per_direction
 from gridshell.design.initial_guess import initial_genes
 from gridshell.design.layout import FINAL_ANGLE_READINGS
+from gridshell.io.datasets import flag_text, result_summary, simulation_dataset, write_dataset
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import best_path
-from gridshell.optimize.run import (DESIGN_SIGMA0, OPTIMIZERS, design_summary, progress_line,
-                           run_design)
-from gridshell.io.datasets import flag_text, result_summary, simulation_dataset, write_dataset
+from gridshell.optimize.run import (
+    DESIGN_SIGMA0,
+    OPTIMIZERS,
+    design_summary,
+    progress_line,
+    run_design,
+)
 from gridshell.simulation.simulate import MODELS, SOLVERS, SimulationSettings, simulate
-from gridshell.studies.joint_methods import SolverStudy, run_solver_study, study_table, write_solver_study
+from gridshell.studies.joint_methods import (
+    SolverStudy,
+    run_solver_study,
+    study_table,
+    write_solver_study,
+)
 from gridshell.surfaces.targets import PAPER_TARGETS, paper_target
 
 DEFAULT_RODS = 10
@@ -61,17 +71,24 @@ def _positive_int(text: str) -> int:
 def _settings(args) -> SimulationSettings:
     """Simulation settings from the command line options."""
     snapshots = _numbers(args.snapshots, "--snapshots") if args.snapshots is not None else ()
-    return SimulationSettings(solver=args.solver, model=args.model,
-                              nodes_per_cell=args.nodes_per_cell, snapshots=snapshots,
-                              smallest_eigenvalue=args.eigenvalue)
+    return SimulationSettings(
+        solver=args.solver,
+        model=args.model,
+        nodes_per_cell=args.nodes_per_cell,
+        snapshots=snapshots,
+        smallest_eigenvalue=args.eigenvalue,
+    )
 
 
 def _design(args) -> Design:
     """Design from --target, --rods and --genes (area-based initial guess without --genes)."""
     target = paper_target(args.target)
     n = rods_per_direction(DEFAULT_RODS if args.rods is None else args.rods)
-    genes = (_numbers(args.genes, "--genes") if args.genes is not None
-             else initial_genes(target, n, args.final_angle))
+    genes = (
+        _numbers(args.genes, "--genes")
+        if args.genes is not None
+        else initial_genes(target, n, args.final_angle)
+    )
     return Design(target, n, genes, args.final_angle)
 
 
@@ -130,8 +147,10 @@ def cmd_simulate(args) -> int:
     _check_simulate(args)
     settings = _settings(args)
     if args.imperfections is not None and (args.paper_table2 or args.imperfections < 0):
-        raise ValueError("--imperfections: needs one design (not --paper-table2) and a count "
-                         f">= 0, got {args.imperfections}")
+        raise ValueError(
+            "--imperfections: needs one design (not --paper-table2) and a count "
+            f">= 0, got {args.imperfections}"
+        )
     if args.seed is not None and args.imperfections is None:
         raise ValueError("--seed needs --imperfections")
     if args.paper_table2:
@@ -140,13 +159,15 @@ def cmd_simulate(args) -> int:
     search = None
     if args.imperfections is None:
         result = simulate(design, settings)
-    else:                    # the default run, then re-runs under other imperfections
+    else:  # the default run, then re-runs under other imperfections
         from gridshell.simulation.equilibria import find_equilibria
+
         search = find_equilibria(design, settings, args.imperfections, args.seed or 0)
         result = search.default
     ds = simulation_dataset(result, design, settings)
     if search is not None:
         from gridshell.io.datasets import to_json
+
         ds.attrs["equilibria"] = to_json(search.records())
     written = write_dataset(ds, args.out) if args.out else None
     print(result_summary(ds))
@@ -159,35 +180,68 @@ def cmd_simulate(args) -> int:
 
 def _add_simulate(subparsers) -> None:
     """Register ``simulate`` and its options."""
-    p = subparsers.add_parser("simulate", help="buckle a design and measure it",
-                              description="Forward simulation of a gridshell design.")
+    p = subparsers.add_parser(
+        "simulate",
+        help="buckle a design and measure it",
+        description="Forward simulation of a gridshell design.",
+    )
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--target", help=f"paper target: {', '.join(PAPER_TARGETS)}")
-    what.add_argument("--paper-table2", action="store_true",
-                      help="simulate the four optimal designs of the paper's Table 2")
-    p.add_argument("--rods", type=int,
-                   help=f"total rod count 2n with n odd >= 5: 10, 14, 18, ... "
-                        f"(default {DEFAULT_RODS})")
-    p.add_argument("--genes", help="comma-separated chromosome (m and rad; write --genes=-0.1,.. "
-                                   "for a leading minus); default: area-based initial guess")
+    what.add_argument(
+        "--paper-table2",
+        action="store_true",
+        help="simulate the four optimal designs of the paper's Table 2",
+    )
+    p.add_argument(
+        "--rods",
+        type=int,
+        help=f"total rod count 2n with n odd >= 5: 10, 14, 18, ... (default {DEFAULT_RODS})",
+    )
+    p.add_argument(
+        "--genes",
+        help="comma-separated chromosome (m and rad; write --genes=-0.1,.. "
+        "for a leading minus); default: area-based initial guess",
+    )
     p.add_argument("--out", help="netCDF file for the result dataset")
     p.add_argument("--out-dir", help="with --paper-table2: folder for one netCDF per design")
     p.add_argument("--solver", choices=SOLVERS, default=SimulationSettings.solver)
     p.add_argument("--model", choices=MODELS, default=SimulationSettings.model)
-    p.add_argument("--nodes-per-cell", type=_positive_int,
-                   default=SimulationSettings.nodes_per_cell, metavar="K",
-                   help="edges per grid cell (default %(default)s)")
-    p.add_argument("--final-angle", choices=FINAL_ANGLE_READINGS, default=FINAL_ANGLE_READINGS[0],
-                   help="reading of the final angles on an elliptic boundary")
-    p.add_argument("--snapshots", help="comma-separated actuation parameters (static: lambda "
-                                       "in [0, 1]; dynamic: time in s) to record")
-    p.add_argument("--eigenvalue", action="store_true",
-                   help="also compute the smallest Hessian eigenvalue (N/m)")
-    p.add_argument("--imperfections", type=int, metavar="K",
-                   help="also re-run the buckling with the bias reversed and off and K seeded "
-                        "random imperfections; print the distinct stable equilibria")
-    p.add_argument("--seed", type=int, metavar="S",
-                   help="with --imperfections: seed of the random imperfections (default 0)")
+    p.add_argument(
+        "--nodes-per-cell",
+        type=_positive_int,
+        default=SimulationSettings.nodes_per_cell,
+        metavar="K",
+        help="edges per grid cell (default %(default)s)",
+    )
+    p.add_argument(
+        "--final-angle",
+        choices=FINAL_ANGLE_READINGS,
+        default=FINAL_ANGLE_READINGS[0],
+        help="reading of the final angles on an elliptic boundary",
+    )
+    p.add_argument(
+        "--snapshots",
+        help="comma-separated actuation parameters (static: lambda "
+        "in [0, 1]; dynamic: time in s) to record",
+    )
+    p.add_argument(
+        "--eigenvalue",
+        action="store_true",
+        help="also compute the smallest Hessian eigenvalue (N/m)",
+    )
+    p.add_argument(
+        "--imperfections",
+        type=int,
+        metavar="K",
+        help="also re-run the buckling with the bias reversed and off and K seeded "
+        "random imperfections; print the distinct stable equilibria",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        metavar="S",
+        help="with --imperfections: seed of the random imperfections (default 0)",
+    )
     p.set_defaults(func=cmd_simulate)
 
 
@@ -200,16 +254,19 @@ def _search_settings(args) -> tuple[GASettings | None, CMAESSettings | None]:
     """GA or CMA-ES settings from --profile and the budget options."""
     if args.optimizer == "ga":
         if args.max_evaluations is not None:
-            raise ValueError("--max-evaluations applies to --optimizer cmaes; the GA's budget is "
-                             "--max-generations")
+            raise ValueError(
+                "--max-evaluations applies to --optimizer cmaes; the GA's budget is "
+                "--max-generations"
+            )
         base = GASettings.paper() if args.profile == "paper" else GASettings.default()
         changes = {"population_size": args.population, "max_generations": args.max_generations}
         return _override(base, changes), None
     if args.profile == "paper":
         raise ValueError("--profile paper is the paper's GA (Table 1); use it with --optimizer ga")
     if args.max_generations is not None:
-        raise ValueError("--max-generations applies to --optimizer ga; the CMA-ES budget is "
-                         "--max-evaluations")
+        raise ValueError(
+            "--max-generations applies to --optimizer ga; the CMA-ES budget is --max-evaluations"
+        )
     changes = {"population_size": args.population, "max_evaluations": args.max_evaluations}
     return None, _override(CMAESSettings(sigma0=DESIGN_SIGMA0), changes)
 
@@ -222,13 +279,24 @@ def cmd_design(args) -> int:
     n = rods_per_direction(args.rods)
     ga_settings, cmaes_settings = _search_settings(args)
     fitness = FitnessSettings(
-        strain_limit=args.strain_limit, shape_penalty_weight=args.shape_penalty_weight,
-        simulation=SimulationSettings(nodes_per_cell=args.nodes_per_cell))
-    outcome = run_design(target, n, args.optimizer, seed=args.seed, workers=args.workers,
-                         out=Path(args.out), refine=args.refine, ga_settings=ga_settings,
-                         cmaes_settings=cmaes_settings, fitness_settings=fitness,
-                         progress=lambda report: print(progress_line(report), flush=True),
-                         overwrite=args.overwrite)
+        strain_limit=args.strain_limit,
+        shape_penalty_weight=args.shape_penalty_weight,
+        simulation=SimulationSettings(nodes_per_cell=args.nodes_per_cell),
+    )
+    outcome = run_design(
+        target,
+        n,
+        args.optimizer,
+        seed=args.seed,
+        workers=args.workers,
+        out=Path(args.out),
+        refine=args.refine,
+        ga_settings=ga_settings,
+        cmaes_settings=cmaes_settings,
+        fitness_settings=fitness,
+        progress=lambda report: print(progress_line(report), flush=True),
+        overwrite=args.overwrite,
+    )
     print("\n".join(design_summary(outcome)))
     return 0
 
@@ -236,42 +304,89 @@ def cmd_design(args) -> int:
 def _add_design(subparsers) -> None:
     """Register ``design`` and its options."""
     p = subparsers.add_parser(
-        "design", help="find the genes whose gridshell best matches a target",
+        "design",
+        help="find the genes whose gridshell best matches a target",
         description="Inverse design (paper section 4): GA or CMA-ES on the Fig. 8 fitness, "
-                    "optional least-squares refinement. Re-running with the same options "
-                    "resumes an interrupted run from its history file.")
+        "optional least-squares refinement. Re-running with the same options "
+        "resumes an interrupted run from its history file.",
+    )
     p.add_argument("--target", required=True, help=f"paper target: {', '.join(PAPER_TARGETS)}")
-    p.add_argument("--rods", type=int, default=DEFAULT_RODS,
-                   help="total rod count 2n with n odd >= 5: 10, 14, 18, ... (default %(default)s)")
+    p.add_argument(
+        "--rods",
+        type=int,
+        default=DEFAULT_RODS,
+        help="total rod count 2n with n odd >= 5: 10, 14, 18, ... (default %(default)s)",
+    )
     p.add_argument("--optimizer", choices=tuple(OPTIMIZERS), default="ga")
-    p.add_argument("--profile", choices=PROFILES, default="default",
-                   help="GA settings: 'paper' (Table 1: 500 individuals, <= 150 generations) or "
-                        "'default' (60 individuals, <= 100 generations)")
-    p.add_argument("--population", type=_positive_int, metavar="N",
-                   help="population size (overrides the profile; CMA-ES: first run's)")
-    p.add_argument("--max-generations", type=_positive_int, metavar="G",
-                   help="GA: stop after generation G (overrides the profile)")
-    p.add_argument("--max-evaluations", type=_positive_int, metavar="E",
-                   help=f"CMA-ES: fitness evaluations over all restarts "
-                        f"(default {CMAESSettings.max_evaluations})")
-    p.add_argument("--refine", action="store_true",
-                   help="refine the best design by least squares on node-to-surface distances")
+    p.add_argument(
+        "--profile",
+        choices=PROFILES,
+        default="default",
+        help="GA settings: 'paper' (Table 1: 500 individuals, <= 150 generations) or "
+        "'default' (60 individuals, <= 100 generations)",
+    )
+    p.add_argument(
+        "--population",
+        type=_positive_int,
+        metavar="N",
+        help="population size (overrides the profile; CMA-ES: first run's)",
+    )
+    p.add_argument(
+        "--max-generations",
+        type=_positive_int,
+        metavar="G",
+        help="GA: stop after generation G (overrides the profile)",
+    )
+    p.add_argument(
+        "--max-evaluations",
+        type=_positive_int,
+        metavar="E",
+        help=f"CMA-ES: fitness evaluations over all restarts "
+        f"(default {CMAESSettings.max_evaluations})",
+    )
+    p.add_argument(
+        "--refine",
+        action="store_true",
+        help="refine the best design by least squares on node-to-surface distances",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed (default %(default)s)")
-    p.add_argument("--workers", type=_positive_int, default=1,
-                   help="processes for the simulations (default %(default)s)")
-    p.add_argument("--strain-limit", type=float, default=FitnessSettings.strain_limit,
-                   help="largest admissible axial strain (default %(default)s)")
-    p.add_argument("--shape-penalty-weight", type=float, metavar="W",
-                   default=FitnessSettings.shape_penalty_weight,
-                   help="CMA-ES: a shape over the strain limit or below the ground scores "
-                        "eq. (22) + W * excess (default %(default)s)")
-    p.add_argument("--nodes-per-cell", type=_positive_int,
-                   default=SimulationSettings.nodes_per_cell, metavar="K",
-                   help="edges per grid cell (default %(default)s)")
-    p.add_argument("--out", required=True, help=f"history netCDF file (the final design's "
-                                                f"simulation goes to {best_path('OUT.nc')})")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an existing history instead of resuming it")
+    p.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=1,
+        help="processes for the simulations (default %(default)s)",
+    )
+    p.add_argument(
+        "--strain-limit",
+        type=float,
+        default=FitnessSettings.strain_limit,
+        help="largest admissible axial strain (default %(default)s)",
+    )
+    p.add_argument(
+        "--shape-penalty-weight",
+        type=float,
+        metavar="W",
+        default=FitnessSettings.shape_penalty_weight,
+        help="CMA-ES: a shape over the strain limit or below the ground scores "
+        "eq. (22) + W * excess (default %(default)s)",
+    )
+    p.add_argument(
+        "--nodes-per-cell",
+        type=_positive_int,
+        default=SimulationSettings.nodes_per_cell,
+        metavar="K",
+        help="edges per grid cell (default %(default)s)",
+    )
+    p.add_argument(
+        "--out",
+        required=True,
+        help=f"history netCDF file (the final design's simulation goes to {best_path('OUT.nc')})",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing history instead of resuming it",
+    )
     p.set_defaults(func=cmd_design)
 
 
@@ -281,8 +396,10 @@ def _study_solvers(args) -> int:
     ds = run_solver_study(study)
     paths = write_solver_study(ds, args.out_dir)
     print(study_table(ds).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-    print(f"total wall time: {float(ds.total_wall_time):.1f} s on {study.workers} worker(s); "
-          f"CPU time of the runs: {float(ds.total_cpu_time):.1f} s")
+    print(
+        f"total wall time: {float(ds.total_wall_time):.1f} s on {study.workers} worker(s); "
+        f"CPU time of the runs: {float(ds.total_cpu_time):.1f} s"
+    )
     for path in paths:
         print(f"wrote {path}")
     return 0
@@ -290,8 +407,13 @@ def _study_solvers(args) -> int:
 
 def _study_accuracy(args) -> int:
     """Speed against accuracy of one forward solve: run, write dataset, figures and tables."""
-    from gridshell.studies.accuracy import (AccuracyStudy, chosen_table, pareto_table,
-                                   run_accuracy_study, write_accuracy_study)
+    from gridshell.studies.accuracy import (
+        AccuracyStudy,
+        chosen_table,
+        pareto_table,
+        run_accuracy_study,
+        write_accuracy_study,
+    )
 
     targets = tuple(args.targets) if args.targets else None
     if args.quick:
@@ -303,8 +425,10 @@ def _study_accuracy(args) -> int:
     for table in (pareto_table(ds), chosen_table(ds)):
         print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"), end="\n\n")
     print(f"chosen default: {ds.attrs['chosen_default']}")
-    print(f"cost: time ~ free DOFs^{float(ds.exponent_time_vs_dofs):.2f}, "
-          f"~ rods^{float(ds.exponent_time_vs_rods):.2f}")
+    print(
+        f"cost: time ~ free DOFs^{float(ds.exponent_time_vs_dofs):.2f}, "
+        f"~ rods^{float(ds.exponent_time_vs_rods):.2f}"
+    )
     print(f"total wall time: {ds.attrs['total_wall_time_s']:.1f} s")
     for path in paths:
         print(f"wrote {path}")
@@ -321,41 +445,70 @@ def cmd_study(args) -> int:
 
 def _add_study(subparsers) -> None:
     """Register ``study`` and its studies."""
-    p = subparsers.add_parser("study", help="reproduce a study of the paper (dataset + figure)",
-                              description="Studies of the paper, each written as a netCDF "
-                                          "dataset and a figure.")
+    p = subparsers.add_parser(
+        "study",
+        help="reproduce a study of the paper (dataset + figure)",
+        description="Studies of the paper, each written as a netCDF dataset and a figure.",
+    )
     studies = p.add_subparsers(dest="study", required=True, metavar="study")
-    s = studies.add_parser("solvers", help="Fig. 9: joint methods, spring stiffness, time step",
-                           description="Paper Fig. 9: explicit spring, implicit spring and "
-                                       "shared-node joints at k_s = 0.1..100 EI and dt = 1e-3, "
-                                       "1e-2 s, two discretisations; each run correct / wrong / "
-                                       "failed with its wall time.")
-    s.add_argument("--out-dir", default="results/study_solvers",
-                   help="folder for solvers.nc, solvers.png, solvers.pdf (default %(default)s)")
-    s.add_argument("--quick", action="store_true",
-                   help="a small subset (one k_s, dt = 1e-2 s, coarse grid) for tests")
-    s.add_argument("--workers", type=_positive_int, default=SolverStudy.workers,
-                   help="parallel processes (default %(default)s)")
-    a = studies.add_parser("accuracy", help="speed against error of one forward solve",
-                           description="Sweep solver, model, joint, edges per cell, force "
-                                       "tolerance, continuation and time step on the Table 2 "
-                                       "designs; Pareto fronts of wall time against shape and "
-                                       "fitness error, the cheapest setting within the "
-                                       "thresholds, and the cost against the rod count.")
-    a.add_argument("--out", default="results/study_accuracy",
-                   help="folder for accuracy.nc, the figures and the tables "
-                        "(default %(default)s)")
-    a.add_argument("--quick", action="store_true",
-                   help="coarse sweeps on one target (default hemisphere) for tests")
-    a.add_argument("--targets", nargs="+", choices=PAPER_TARGETS, metavar="TARGET",
-                   help=f"targets to sweep (default: all of {', '.join(PAPER_TARGETS)})")
+    s = studies.add_parser(
+        "solvers",
+        help="Fig. 9: joint methods, spring stiffness, time step",
+        description="Paper Fig. 9: explicit spring, implicit spring and "
+        "shared-node joints at k_s = 0.1..100 EI and dt = 1e-3, "
+        "1e-2 s, two discretisations; each run correct / wrong / "
+        "failed with its wall time.",
+    )
+    s.add_argument(
+        "--out-dir",
+        default="results/study_solvers",
+        help="folder for solvers.nc, solvers.png, solvers.pdf (default %(default)s)",
+    )
+    s.add_argument(
+        "--quick",
+        action="store_true",
+        help="a small subset (one k_s, dt = 1e-2 s, coarse grid) for tests",
+    )
+    s.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=SolverStudy.workers,
+        help="parallel processes (default %(default)s)",
+    )
+    a = studies.add_parser(
+        "accuracy",
+        help="speed against error of one forward solve",
+        description="Sweep solver, model, joint, edges per cell, force "
+        "tolerance, continuation and time step on the Table 2 "
+        "designs; Pareto fronts of wall time against shape and "
+        "fitness error, the cheapest setting within the "
+        "thresholds, and the cost against the rod count.",
+    )
+    a.add_argument(
+        "--out",
+        default="results/study_accuracy",
+        help="folder for accuracy.nc, the figures and the tables (default %(default)s)",
+    )
+    a.add_argument(
+        "--quick",
+        action="store_true",
+        help="coarse sweeps on one target (default hemisphere) for tests",
+    )
+    a.add_argument(
+        "--targets",
+        nargs="+",
+        choices=PAPER_TARGETS,
+        metavar="TARGET",
+        help=f"targets to sweep (default: all of {', '.join(PAPER_TARGETS)})",
+    )
     p.set_defaults(func=cmd_study)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``gridshell`` parser with one subparser per subcommand."""
-    parser = argparse.ArgumentParser(prog="gridshell",
-                                     description="Inverse design of elastic gridshells.")
+    parser = argparse.ArgumentParser(
+        prog="gridshell", description="Inverse design of elastic gridshells."
+    )
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="command")
     _add_simulate(subparsers)
     _add_design(subparsers)
@@ -371,4 +524,3 @@ def main(argv=None) -> int:
         return args.func(args)
     except ValueError as exc:
         parser.exit(2, f"{parser.prog} {args.command}: error: {exc}\n")
-

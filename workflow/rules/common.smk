@@ -1,7 +1,6 @@
-"""Config checks and the lists of outputs derived from the config."""
+# Config checks and the lists of outputs derived from the config.
 
 from gridshell.pipeline import study
-
 
 try:
     study.check_config(config)
@@ -40,7 +39,9 @@ def initial_params(wildcards):
     return study.to_json(
         {
             "surface": config["targets"][wildcards.target]["surface"],
-            "fitness": study.search(config, wildcards.target, int(wildcards.rods))["fitness"],
+            "fitness": study.search(config, wildcards.target, int(wildcards.rods))[
+                "fitness"
+            ],
         }
     )
 
@@ -65,7 +66,9 @@ def stems():
 
 def rod_study_targets():
     """Targets designed with more than one rod count (Fig. 15)."""
-    return sorted({r.target for r in RUNS if len(config["targets"][r.target]["rods"]) > 1})
+    return sorted(
+        {r.target for r in RUNS if len(config["targets"][r.target]["rods"]) > 1}
+    )
 
 
 def rod_study_inputs(wildcards):
@@ -96,7 +99,11 @@ def all_outputs():
         *per_design,
         *studies,
         *expand(f"{RESULTS}/figures/optimizers.{{ext}}", ext=["png", "pdf"]),
-        *expand(f"{RESULTS}/tables/{{name}}.{{fmt}}", name=["table2", "summary"], fmt=["csv", "md"]),
+        *expand(
+            f"{RESULTS}/tables/{{name}}.{{fmt}}",
+            name=["table2", "summary"],
+            fmt=["csv", "md"],
+        ),
     ]
 
 

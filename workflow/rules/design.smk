@@ -3,18 +3,18 @@ rule inverse_design:
     output:
         history=f"{RESULTS}/design/{{target}}_{{rods}}_{{optimizer}}_s{{seed}}.nc",
         best=f"{RESULTS}/design/{{target}}_{{rods}}_{{optimizer}}_s{{seed}}_best.nc",
-    params:
-        settings=run_params,
-        partial_dir=f"{RESULTS}/design/partial",
     log:
         f"{RESULTS}/logs/design/{{target}}_{{rods}}_{{optimizer}}_s{{seed}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/design/{{target}}_{{rods}}_{{optimizer}}_s{{seed}}.tsv"
+    conda:
+        "../envs/gridshell.yaml"
     threads: search_threads
     resources:
         runtime=240,
         mem_mb=2000,
-    conda:
-        "../envs/gridshell.yaml"
+    params:
+        settings=run_params,
+        partial_dir=f"{RESULTS}/design/partial",
     script:
         "../scripts/inverse_design.py"

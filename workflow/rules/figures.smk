@@ -18,12 +18,12 @@ rule design_figures:
         },
     log:
         f"{RESULTS}/logs/figures/{{target}}_{{rods}}_{{optimizer}}_s{{seed}}.log",
+    conda:
+        "../envs/gridshell.yaml"
     threads: 1
     resources:
         runtime=5,
         mem_mb=1000,
-    conda:
-        "../envs/gridshell.yaml"
     script:
         "../scripts/design_figures.py"
 
@@ -41,12 +41,12 @@ rule rod_study_figure:
         pdf=f"{RESULTS}/figures/rod_study_{{target}}.pdf",
     log:
         f"{RESULTS}/logs/figures/rod_study_{{target}}.log",
+    conda:
+        "../envs/gridshell.yaml"
     threads: 1
     resources:
         runtime=5,
         mem_mb=1000,
-    conda:
-        "../envs/gridshell.yaml"
     script:
         "../scripts/rod_study_figure.py"
 
@@ -64,11 +64,11 @@ rule optimizer_figure:
         pdf=f"{RESULTS}/figures/optimizers.pdf",
     log:
         f"{RESULTS}/logs/figures/optimizers.log",
+    conda:
+        "../envs/gridshell.yaml"
     threads: 1
     resources:
         runtime=5,
         mem_mb=1000,
-    conda:
-        "../envs/gridshell.yaml"
     script:
         "../scripts/optimizer_figure.py"

@@ -2,17 +2,17 @@ rule initial_guess:
     """Area-based initial chromosome (eqs. 19-20), simulated at search fidelity."""
     output:
         f"{RESULTS}/initial/{{target}}_{{rods}}.nc",
-    params:
-        settings=initial_params,
     log:
         f"{RESULTS}/logs/initial/{{target}}_{{rods}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/initial/{{target}}_{{rods}}.tsv"
+    conda:
+        "../envs/gridshell.yaml"
     threads: 1
     resources:
         runtime=10,
         mem_mb=1000,
-    conda:
-        "../envs/gridshell.yaml"
+    params:
+        settings=initial_params,
     script:
         "../scripts/initial_guess.py"

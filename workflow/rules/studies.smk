@@ -1,4 +1,4 @@
-"""Solver studies: Fig. 9 (joint methods) and the speed-against-error Pareto fronts."""
+# Solver studies: Fig. 9 (joint methods) and the speed-against-error Pareto fronts.
 
 
 rule solver_study:
@@ -11,18 +11,18 @@ rule solver_study:
             category="Studies",
         ),
         pdf=f"{RESULTS}/studies/solvers/solvers.pdf",
-    params:
-        mode=config["studies"]["solvers"],
     log:
         f"{RESULTS}/logs/studies/solvers.log",
     benchmark:
         f"{RESULTS}/benchmarks/studies/solvers.tsv"
+    conda:
+        "../envs/gridshell.yaml"
     threads: 2
     resources:
         runtime=20,
         mem_mb=2000,
-    conda:
-        "../envs/gridshell.yaml"
+    params:
+        mode=config["studies"]["solvers"],
     script:
         "../scripts/solver_study.py"
 
@@ -37,17 +37,17 @@ rule accuracy_study:
             category="Studies",
         ),
         pdf=f"{RESULTS}/studies/accuracy/accuracy.pdf",
-    params:
-        mode=config["studies"]["accuracy"],
     log:
         f"{RESULTS}/logs/studies/accuracy.log",
     benchmark:
         f"{RESULTS}/benchmarks/studies/accuracy.tsv"
+    conda:
+        "../envs/gridshell.yaml"
     threads: 1
     resources:
         runtime=20,
         mem_mb=2000,
-    conda:
-        "../envs/gridshell.yaml"
+    params:
+        mode=config["studies"]["accuracy"],
     script:
         "../scripts/accuracy_study.py"

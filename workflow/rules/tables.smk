@@ -5,7 +5,8 @@ rule tables:
         references=expand(f"{RESULTS}/reference/{{stem}}.nc", stem=stems()),
         initials=sorted({f"{RESULTS}/initial/{r.target}_{r.rods}.nc" for r in RUNS}),
         table2=expand(
-            f"{RESULTS}/reference/table2_{{target}}.nc", target=study.table2_targets(config)
+            f"{RESULTS}/reference/table2_{{target}}.nc",
+            target=study.table2_targets(config),
         ),
     output:
         table2_csv=report(
@@ -22,11 +23,11 @@ rule tables:
         summary_md=f"{RESULTS}/tables/summary.md",
     log:
         f"{RESULTS}/logs/tables.log",
+    conda:
+        "../envs/gridshell.yaml"
     threads: 1
     resources:
         runtime=5,
         mem_mb=1000,
-    conda:
-        "../envs/gridshell.yaml"
     script:
         "../scripts/tables.py"

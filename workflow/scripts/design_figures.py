@@ -1,15 +1,17 @@
 """Per-design figures: fitness history, footprint, shell, rod profiles, buckling sequence."""
 
-from gridshell.reporting import figures
-from gridshell.pipeline import study
 from gridshell.io.datasets import read_dataset
+from gridshell.pipeline import study
+from gridshell.reporting import figures
 
 with study.logged(snakemake.log[0]):
     out = snakemake.output
     reference = read_dataset(snakemake.input.reference)
-    figures.fitness_history(read_dataset(snakemake.input.history),
-                            [out.fitness_png, out.fitness_pdf],
-                            read_dataset(snakemake.input.initial))
+    figures.fitness_history(
+        read_dataset(snakemake.input.history),
+        [out.fitness_png, out.fitness_pdf],
+        read_dataset(snakemake.input.initial),
+    )
     figures.footprint(reference, [out.footprint_png, out.footprint_pdf])
     figures.shell(reference, [out.shell_png, out.shell_pdf])
     figures.profiles(reference, [out.profiles_png, out.profiles_pdf])

@@ -1,7 +1,7 @@
 """Simulate the area-based initial chromosome of one target and rod count."""
 
-from gridshell.pipeline import study
 from gridshell.io.datasets import write_dataset
+from gridshell.pipeline import study
 
 with study.logged(snakemake.log[0]):
     w = snakemake.wildcards

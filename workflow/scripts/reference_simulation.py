@@ -1,7 +1,7 @@
 """Re-simulate the final design of one run at reference fidelity, with snapshots."""
 
-from gridshell.pipeline import study
 from gridshell.io.datasets import read_dataset, result_summary, write_dataset
+from gridshell.pipeline import study
 
 with study.logged(snakemake.log[0]):
     w = snakemake.wildcards

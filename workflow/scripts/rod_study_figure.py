@@ -1,8 +1,8 @@
 """Fig. 15: one target designed with several rod counts."""
 
-from gridshell.reporting import figures, tables
-from gridshell.pipeline import study
 from gridshell.io.datasets import read_dataset
+from gridshell.pipeline import study
+from gridshell.reporting import figures, tables
 
 with study.logged(snakemake.log[0]):
     datasets = [read_dataset(p) for p in snakemake.input]

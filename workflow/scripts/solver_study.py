@@ -9,6 +9,9 @@ from gridshell.studies.joint_methods import SolverStudy, run_solver_study, write
 if __name__ == "__main__":
     with study.logged(snakemake.log[0]):
         workers = snakemake.threads
-        settings = (SolverStudy.quick(workers) if snakemake.params.mode == "quick"
-                    else SolverStudy(workers=workers))
+        settings = (
+            SolverStudy.quick(workers)
+            if snakemake.params.mode == "quick"
+            else SolverStudy(workers=workers)
+        )
         write_solver_study(run_solver_study(settings), Path(snakemake.output.dataset).parent)

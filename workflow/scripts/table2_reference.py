@@ -1,7 +1,7 @@
 """Re-simulate the paper's Table 2 design of one paper target at reference fidelity."""
 
-from gridshell.pipeline import study
 from gridshell.io.datasets import result_summary, write_dataset
+from gridshell.pipeline import study
 
 with study.logged(snakemake.log[0]):
     ds = study.table2_dataset(snakemake.config, snakemake.wildcards.target)

@@ -1,15 +1,18 @@
 """Table 2 (best genes) and the summary of every run."""
 
+from gridshell.io.datasets import read_dataset
 from gridshell.pipeline import study
 from gridshell.reporting import tables
-from gridshell.io.datasets import read_dataset
 
 with study.logged(snakemake.log[0]):
     inp, out = snakemake.input, snakemake.output
     references = [read_dataset(p) for p in inp.references]
     tables.write_table(tables.table2(references), out.table2_csv, out.table2_md, index=True)
-    summary = tables.summary([read_dataset(p) for p in inp.histories], references,
-                             [read_dataset(p) for p in inp.initials],
-                             [read_dataset(p) for p in inp.table2])
+    summary = tables.summary(
+        [read_dataset(p) for p in inp.histories],
+        references,
+        [read_dataset(p) for p in inp.initials],
+        [read_dataset(p) for p in inp.table2],
+    )
     tables.write_table(summary, out.summary_csv, out.summary_md)
     print(summary.to_string())

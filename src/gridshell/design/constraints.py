@@ -85,13 +85,17 @@ class ConstraintReport:
 
 
 def _gc1(q: QuarterGeometry, tol: float):
-    checks = (("GC1a", "theta_x1", q.theta_x[0], 0.0), ("GC1a", "theta_y1", q.theta_y[0], HALF_PI),
-              ("GC1b", "theta_Fx1", q.theta_Fx[0], 0.0),
-              ("GC1b", "theta_Fy1", q.theta_Fy[0], HALF_PI))
+    checks = (
+        ("GC1a", "theta_x1", q.theta_x[0], 0.0),
+        ("GC1a", "theta_y1", q.theta_y[0], HALF_PI),
+        ("GC1b", "theta_Fx1", q.theta_Fx[0], 0.0),
+        ("GC1b", "theta_Fy1", q.theta_Fy[0], HALF_PI),
+    )
     for name, label, value, expected in checks:
         if abs(value - expected) > tol:
-            yield Violation(name, f"{label} = {value:.6g}, must be {expected:.6g}",
-                            abs(value - expected))
+            yield Violation(
+                name, f"{label} = {value:.6g}, must be {expected:.6g}", abs(value - expected)
+            )
 
 
 def _gc2(q: QuarterGeometry, tol: float):
@@ -101,54 +105,72 @@ def _gc2(q: QuarterGeometry, tol: float):
         for i in range(2, q.h):
             expected = i * spacing
             if abs(offsets[i] - expected) > tol * max(1.0, abs(expected)):
-                yield Violation(name, f"rod {fam}{i + 1} sits at {offsets[i]:.6g} m, equal "
-                                      f"spacing needs {expected:.6g} m",
-                                abs(offsets[i] - expected))
+                yield Violation(
+                    name,
+                    f"rod {fam}{i + 1} sits at {offsets[i]:.6g} m, equal "
+                    f"spacing needs {expected:.6g} m",
+                    abs(offsets[i] - expected),
+                )
 
 
 def _gc3(q: QuarterGeometry, s: ConstraintSettings):
     (r_lo, r_hi), (t_lo, t_hi) = s.radius_bounds, s.angle_bounds
     tol = s.tolerance
-    for fam, radii, angles, finals, suffix in (("x", q.R_x, q.theta_x, q.theta_Fx, "a"),
-                                               ("y", q.R_y, q.theta_y, q.theta_Fy, "b")):
+    for fam, radii, angles, finals, suffix in (
+        ("x", q.R_x, q.theta_x, q.theta_Fx, "a"),
+        ("y", q.R_y, q.theta_y, q.theta_Fy, "b"),
+    ):
         for i, r in enumerate(radii):
             if not (r_lo - tol <= r <= r_hi + tol):
-                yield Violation(f"GC3{suffix}", f"R_{fam}{i + 1} = {r:.6g} m outside "
-                                                f"[{r_lo:g}, {r_hi:g}]",
-                                max(r_lo - r, r - r_hi))
+                yield Violation(
+                    f"GC3{suffix}",
+                    f"R_{fam}{i + 1} = {r:.6g} m outside [{r_lo:g}, {r_hi:g}]",
+                    max(r_lo - r, r - r_hi),
+                )
         angle_suffix = "c" if fam == "x" else "d"
         for label, values in ((f"theta_{fam}", angles), (f"theta_F{fam}", finals)):
-            for i, t in enumerate(values[1:], start=1):   # rod 1's angles are fixed by GC1
+            for i, t in enumerate(values[1:], start=1):  # rod 1's angles are fixed by GC1
                 if not (t_lo - tol <= t <= t_hi + tol):
-                    yield Violation(f"GC3{angle_suffix}", f"{label}{i + 1} = {t:.6g} rad "
-                                                          f"outside [{t_lo:g}, {t_hi:g}]",
-                                    max(t_lo - t, t - t_hi))
+                    yield Violation(
+                        f"GC3{angle_suffix}",
+                        f"{label}{i + 1} = {t:.6g} rad outside [{t_lo:g}, {t_hi:g}]",
+                        max(t_lo - t, t - t_hi),
+                    )
 
 
 def _gc4(q: QuarterGeometry, tol: float):
     """Every x-rod must cross rod y1 and every y-rod rod x1, so no rod is left loose."""
-    for name, fam, offsets, limit, other in (("GC4a", "x", q.x_offsets(), q.y_half_lengths()[0],
-                                              "R_y1"),
-                                             ("GC4b", "y", q.y_offsets(), q.x_half_lengths()[0],
-                                              "R_x1")):
+    for name, fam, offsets, limit, other in (
+        ("GC4a", "x", q.x_offsets(), q.y_half_lengths()[0], "R_y1"),
+        ("GC4b", "y", q.y_offsets(), q.x_half_lengths()[0], "R_x1"),
+    ):
         for i, off in enumerate(offsets):
             if off > limit + tol:
-                yield Violation(name, f"rod {fam}{i + 1} at offset {off:.6g} m misses rod "
-                                      f"{'y1' if fam == 'x' else 'x1'} (half length "
-                                      f"{other} = {limit:.6g} m)", off - limit)
+                yield Violation(
+                    name,
+                    f"rod {fam}{i + 1} at offset {off:.6g} m misses rod "
+                    f"{'y1' if fam == 'x' else 'x1'} (half length "
+                    f"{other} = {limit:.6g} m)",
+                    off - limit,
+                )
 
 
 def _gc5(q: QuarterGeometry, s: ConstraintSettings):
-    sets = (("GC5a", "theta_x", q.theta_x, s.min_angle_gap),
-            ("GC5a", "theta_y", q.theta_y, s.min_angle_gap),
-            ("GC5b", "theta_Fx", q.theta_Fx, s.min_final_angle_gap),
-            ("GC5b", "theta_Fy", q.theta_Fy, s.min_final_angle_gap))
+    sets = (
+        ("GC5a", "theta_x", q.theta_x, s.min_angle_gap),
+        ("GC5a", "theta_y", q.theta_y, s.min_angle_gap),
+        ("GC5b", "theta_Fx", q.theta_Fx, s.min_final_angle_gap),
+        ("GC5b", "theta_Fy", q.theta_Fy, s.min_final_angle_gap),
+    )
     for name, label, values, gap in sets:
         for i, j in combinations(range(len(values)), 2):
             if abs(values[i] - values[j]) < gap - s.tolerance:
-                yield Violation(name, f"|{label}{i + 1} - {label}{j + 1}| = "
-                                      f"{abs(values[i] - values[j]):.4g} rad < {gap:g}",
-                                gap - abs(values[i] - values[j]))
+                yield Violation(
+                    name,
+                    f"|{label}{i + 1} - {label}{j + 1}| = "
+                    f"{abs(values[i] - values[j]):.4g} rad < {gap:g}",
+                    gap - abs(values[i] - values[j]),
+                )
 
 
 def _gc6(q: QuarterGeometry, tol: float):
@@ -160,19 +182,29 @@ def _gc6(q: QuarterGeometry, tol: float):
         if theta[i] > theta[j]:
             i, j = j, i
         if final[i] > final[j] + tol:
-            yield Violation("GC6", f"rod {labels[i]} (theta {theta[i]:.4g}) precedes "
-                                   f"{labels[j]} (theta {theta[j]:.4g}) in the footprint but "
-                                   f"its final angle {final[i]:.4g} > {final[j]:.4g}",
-                            final[i] - final[j])
+            yield Violation(
+                "GC6",
+                f"rod {labels[i]} (theta {theta[i]:.4g}) precedes "
+                f"{labels[j]} (theta {theta[j]:.4g}) in the footprint but "
+                f"its final angle {final[i]:.4g} > {final[j]:.4g}",
+                final[i] - final[j],
+            )
 
 
-def check_constraints(quarter: QuarterGeometry,
-                      settings: ConstraintSettings | None = None) -> ConstraintReport:
+def check_constraints(
+    quarter: QuarterGeometry, settings: ConstraintSettings | None = None
+) -> ConstraintReport:
     """Check GC1-GC6 on a quarter geometry; every violation is listed, none raised."""
     s = settings or ConstraintSettings()
     tol = s.tolerance
-    found = [*_gc1(quarter, tol), *_gc2(quarter, tol), *_gc3(quarter, s), *_gc4(quarter, tol),
-             *_gc5(quarter, s), *_gc6(quarter, tol)]
+    found = [
+        *_gc1(quarter, tol),
+        *_gc2(quarter, tol),
+        *_gc3(quarter, s),
+        *_gc4(quarter, tol),
+        *_gc5(quarter, s),
+        *_gc6(quarter, tol),
+    ]
     return ConstraintReport(tuple(found))
 
 

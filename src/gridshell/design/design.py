@@ -38,7 +38,7 @@ class Design:
         check_rods_per_direction(self.n)
         check_final_angle_reading(self.final_angle_reading)
         object.__setattr__(self, "genes", np.array(self.genes, dtype=float))
-        self.quarter  # validates the gene vector now, not at first use
+        _ = self.quarter  # validates the gene vector now, not at first use
 
     @property
     def symmetric(self) -> bool:

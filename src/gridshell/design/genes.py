@@ -5,8 +5,8 @@ axes, so a quarter of it is enough: ``h = (n + 1) / 2`` rods along x (x1 on the 
 above it) and ``h`` rods along y (y1 on the y axis, y2..yh to its right).
 
 Rod ``x_i`` ends in the footprint at polar coordinates ``(R_xi, theta_xi)`` and on the final
-boundary at the angle ``theta_Fxi``; likewise for ``y_k``. GC1 fixes ``theta_x1 = theta_Fx1 = 0`` and
-``theta_y1 = theta_Fy1 = pi/2``; GC2 (equal spacing) fixes every radius from the spacing
+boundary at the angle ``theta_Fxi``; likewise for ``y_k``. GC1 fixes ``theta_x1 = theta_Fx1 = 0``
+and ``theta_y1 = theta_Fy1 = pi/2``; GC2 (equal spacing) fixes every radius from the spacing
 ``d_x = R_x2 sin(theta_x2)`` (``d_y = R_y2 cos(theta_y2)``), so only these genes remain:
 
 - symmetric targets (mirror about x = y), ``2h`` genes:
@@ -61,11 +61,14 @@ def gene_names(n: int, symmetric: bool) -> list[str]:
     """Names of the genes in chromosome order (e.g. ``['R_x1', 'R_x2', 'theta_x2', ...]``)."""
     idx = range(2, half_count(n) + 1)
     if symmetric:
-        return (["R_x1", "R_x2"] + [f"theta_x{i}" for i in idx]
-                + [f"theta_Fx{i}" for i in idx])
-    return (["R_x1", "R_x2", "R_y1", "R_y2"] + [f"theta_x{i}" for i in idx]
-            + [f"theta_y{i}" for i in idx] + [f"theta_Fx{i}" for i in idx]
-            + [f"theta_Fy{i}" for i in idx])
+        return ["R_x1", "R_x2"] + [f"theta_x{i}" for i in idx] + [f"theta_Fx{i}" for i in idx]
+    return (
+        ["R_x1", "R_x2", "R_y1", "R_y2"]
+        + [f"theta_x{i}" for i in idx]
+        + [f"theta_y{i}" for i in idx]
+        + [f"theta_Fx{i}" for i in idx]
+        + [f"theta_Fy{i}" for i in idx]
+    )
 
 
 @dataclass(frozen=True)
@@ -155,15 +158,15 @@ def decode(genes, n: int, symmetric: bool) -> QuarterGeometry:
     m = h - 1
     if symmetric:
         R_x1, R_x2 = g[0], g[1]
-        th_x = np.concatenate([[0.0], g[2:2 + m]])
-        thF_x = np.concatenate([[0.0], g[2 + m:2 + 2 * m]])
+        th_x = np.concatenate([[0.0], g[2 : 2 + m]])
+        thF_x = np.concatenate([[0.0], g[2 + m : 2 + 2 * m]])
         R_x = _radii_from_spacing(R_x1, R_x2, R_x2 * np.sin(th_x[1]), np.sin(th_x[2:]))
         return QuarterGeometry(R_x, th_x, thF_x, R_x.copy(), HALF_PI - th_x, HALF_PI - thF_x)
     R_x1, R_x2, R_y1, R_y2 = g[:4]
-    th_x = np.concatenate([[0.0], g[4:4 + m]])
-    th_y = np.concatenate([[HALF_PI], g[4 + m:4 + 2 * m]])
-    thF_x = np.concatenate([[0.0], g[4 + 2 * m:4 + 3 * m]])
-    thF_y = np.concatenate([[HALF_PI], g[4 + 3 * m:4 + 4 * m]])
+    th_x = np.concatenate([[0.0], g[4 : 4 + m]])
+    th_y = np.concatenate([[HALF_PI], g[4 + m : 4 + 2 * m]])
+    thF_x = np.concatenate([[0.0], g[4 + 2 * m : 4 + 3 * m]])
+    thF_y = np.concatenate([[HALF_PI], g[4 + 3 * m : 4 + 4 * m]])
     R_x = _radii_from_spacing(R_x1, R_x2, R_x2 * np.sin(th_x[1]), np.sin(th_x[2:]))
     R_y = _radii_from_spacing(R_y1, R_y2, R_y2 * np.cos(th_y[1]), np.cos(th_y[2:]))
     return QuarterGeometry(R_x, th_x, thF_x, R_y, th_y, thF_y)
@@ -174,5 +177,12 @@ def encode(quarter: QuarterGeometry, symmetric: bool) -> np.ndarray:
     q = quarter
     if symmetric:
         return np.concatenate([[q.R_x[0], q.R_x[1]], q.theta_x[1:], q.theta_Fx[1:]])
-    return np.concatenate([[q.R_x[0], q.R_x[1], q.R_y[0], q.R_y[1]], q.theta_x[1:],
-                           q.theta_y[1:], q.theta_Fx[1:], q.theta_Fy[1:]])
+    return np.concatenate(
+        [
+            [q.R_x[0], q.R_x[1], q.R_y[0], q.R_y[1]],
+            q.theta_x[1:],
+            q.theta_y[1:],
+            q.theta_Fx[1:],
+            q.theta_Fy[1:],
+        ]
+    )

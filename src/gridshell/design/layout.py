@@ -87,8 +87,8 @@ class GridLayout:
 
     quarter: QuarterGeometry
     rods: tuple[Rod, ...]
-    crossings: np.ndarray          # (c, 2) int: (x-rod index, y-rod index)
-    crossing_points: np.ndarray    # (c, 2) float, m
+    crossings: np.ndarray  # (c, 2) int: (x-rod index, y-rod index)
+    crossing_points: np.ndarray  # (c, 2) float, m
     boundary: tuple[float, float]  # final boundary semi-axes (a, b), m
     final_angle_reading: str
 
@@ -114,7 +114,7 @@ def _rods_along(q: QuarterGeometry, axis: int, a: float, b: float, reading: str)
         offsets, halves, angles, prefix = q.x_offsets(), q.x_half_lengths(), q.theta_Fx, "x"
     else:
         offsets, halves, angles, prefix = q.y_offsets(), q.y_half_lengths(), q.theta_Fy, "y"
-    final_quarter = boundary_point(angles, a, b, reading)   # first-quadrant end points
+    final_quarter = boundary_point(angles, a, b, reading)  # first-quadrant end points
     rods = []
     for j in range(-(q.h - 1), q.h):
         i, sign = abs(j), (1 if j >= 0 else -1)
@@ -125,13 +125,22 @@ def _rods_along(q: QuarterGeometry, axis: int, a: float, b: float, reading: str)
         for e, s in enumerate((-1.0, 1.0)):
             ends[e, axis], ends[e, 1 - axis] = s * halves[i], offset
             finals[e, axis], finals[e, 1 - axis] = s * along, across
-        rods.append(Rod(_side_label(prefix, i + 1, sign), axis, float(offset),
-                        float(halves[i]), ends, finals))
+        rods.append(
+            Rod(
+                _side_label(prefix, i + 1, sign),
+                axis,
+                float(offset),
+                float(halves[i]),
+                ends,
+                finals,
+            )
+        )
     return rods
 
 
-def build_layout(quarter: QuarterGeometry, a: float, b: float,
-                 final_angle_reading: str = "polar") -> GridLayout:
+def build_layout(
+    quarter: QuarterGeometry, a: float, b: float, final_angle_reading: str = "polar"
+) -> GridLayout:
     """Mirror a quarter geometry into the full grid and find all rod crossings.
 
     Rods x (offset y_j, half length Lx) and y (offset x_k, half length Ly) cross when
@@ -146,7 +155,11 @@ def build_layout(quarter: QuarterGeometry, a: float, b: float,
             if abs(ry.offset) <= rx.half_length and abs(rx.offset) <= ry.half_length:
                 pairs.append((ix, len(x_rods) + iy))
                 points.append((ry.offset, rx.offset))
-    return GridLayout(quarter, tuple(x_rods + y_rods),
-                      np.array(pairs, dtype=np.int64).reshape(-1, 2),
-                      np.array(points, dtype=float).reshape(-1, 2),
-                      (float(a), float(b)), final_angle_reading)
+    return GridLayout(
+        quarter,
+        tuple(x_rods + y_rods),
+        np.array(pairs, dtype=np.int64).reshape(-1, 2),
+        np.array(points, dtype=float).reshape(-1, 2),
+        (float(a), float(b)),
+        final_angle_reading,
+    )

@@ -48,7 +48,9 @@ def check_reachability(layout: GridLayout) -> ReachabilityReport:
     rods = layout.rods
     crossing_ratios = np.zeros(len(layout.crossings))
     worst, where = -np.inf, "no crossing"
-    for c, ((ia, ib), point) in enumerate(zip(layout.crossings, layout.crossing_points)):
+    for c, ((ia, ib), point) in enumerate(
+        zip(layout.crossings, layout.crossing_points, strict=True)
+    ):
         ra, rb = rods[ia], rods[ib]
         along_a, along_b = point[ra.axis], point[rb.axis]
         arcs_a = (ra.arclength(along_a), ra.length - ra.arclength(along_a))
@@ -61,13 +63,18 @@ def check_reachability(layout: GridLayout) -> ReachabilityReport:
                 crossing_ratios[c] = max(crossing_ratios[c], ratio)
                 if ratio > worst:
                     worst = ratio
-                    where = (f"crossing {ra.label}/{rb.label} at ({point[0]:.4f}, {point[1]:.4f})"
-                             f" m: ends {gap:.4f} m apart, rods give {available:.4f} m")
-    rod_ratios = np.array([np.linalg.norm(r.final_ends[1] - r.final_ends[0]) / r.length
-                           for r in rods])
+                    where = (
+                        f"crossing {ra.label}/{rb.label} at ({point[0]:.4f}, {point[1]:.4f})"
+                        f" m: ends {gap:.4f} m apart, rods give {available:.4f} m"
+                    )
+    rod_ratios = np.array(
+        [np.linalg.norm(r.final_ends[1] - r.final_ends[0]) / r.length for r in rods]
+    )
     k = int(np.argmax(rod_ratios))
     if rod_ratios[k] > worst:
         worst = float(rod_ratios[k])
-        where = (f"rod {rods[k].label}: final end-to-end distance is {rod_ratios[k]:.4f} of its "
-                 f"length {rods[k].length:.4f} m")
+        where = (
+            f"rod {rods[k].label}: final end-to-end distance is {rod_ratios[k]:.4f} of its "
+            f"length {rods[k].length:.4f} m"
+        )
     return ReachabilityReport(float(worst), where, crossing_ratios, rod_ratios)

@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from gridshell.solvers.assembly import DofAssembler, scatter_gradient
-from gridshell.solvers.dofmap import DofMap
 from gridshell.mechanics.energies.bending import bend_batch
 from gridshell.mechanics.energies.spring import spring_batch, spring_constants
 from gridshell.mechanics.energies.stretching import stretch_batch
 from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.section import Section
+from gridshell.solvers.assembly import DofAssembler, scatter_gradient
+from gridshell.solvers.dofmap import DofMap
 
 
 def _node_dofs(nodes: np.ndarray) -> np.ndarray:
@@ -40,26 +40,28 @@ class SpringJoints:
     """Springs joining the node pairs ``network.spring_pairs``, as one energy term.
 
     ``k_s`` is the spring constant in N (``c * EI`` for "k_s = c EI", see
-    :mod:`gridshell.mechanics.energies.spring`); each pair's stiffness is k_s / 1e-6 m for coincident
-    nodes. A model holding it treats the springs implicitly; the dynamic solver can instead
-    apply :meth:`force` of the previous step (explicit springs).
+    :mod:`gridshell.mechanics.energies.spring`); each pair's stiffness is k_s / 1e-6 m for
+    coincident nodes. A model holding it treats the springs implicitly; the dynamic solver can
+    instead apply :meth:`force` of the previous step (explicit springs).
     """
 
     def __init__(self, network: RodNetwork, k_s: float):
         self.pairs = network.spring_pairs
         x = network.rest_positions
-        self.stiffness = spring_constants(k_s, np.linalg.norm(x[self.pairs[:, 1]]
-                                                              - x[self.pairs[:, 0]], axis=1))
+        self.stiffness = spring_constants(
+            k_s, np.linalg.norm(x[self.pairs[:, 1]] - x[self.pairs[:, 0]], axis=1)
+        )
         self.pair_dofs = _node_dofs(self.pairs)
         self._n_position_dofs = 3 * network.n_nodes
 
     def _positions(self, q: np.ndarray) -> np.ndarray:
-        return q[:self._n_position_dofs].reshape(-1, 3)
+        return q[: self._n_position_dofs].reshape(-1, 3)
 
     def evaluate(self, q: np.ndarray, want_hessian: bool):
         """Spring energy (J), full gradient (N, length of ``q``) and pair Hessians (N/m)."""
-        energy, grads, hessians = spring_batch(self._positions(q), self.pairs, self.stiffness,
-                                               want_hessian)
+        energy, grads, hessians = spring_batch(
+            self._positions(q), self.pairs, self.stiffness, want_hessian
+        )
         return energy, scatter_gradient(len(q), [self.pair_dofs], [grads]), hessians
 
     def force(self, q: np.ndarray) -> np.ndarray:
@@ -77,8 +79,13 @@ class _RodModel:
 
     name = "abstract"
 
-    def __init__(self, network: RodNetwork, section: Section, n_dofs: int,
-                 springs: SpringJoints | None = None):
+    def __init__(
+        self,
+        network: RodNetwork,
+        section: Section,
+        n_dofs: int,
+        springs: SpringJoints | None = None,
+    ):
         self.network = network
         self.section = section
         self.springs = springs
@@ -93,7 +100,7 @@ class _RodModel:
         free[list(extra_fixed)] = False
         self.free = np.flatnonzero(free)
         if self.springs is not None:
-            element_dofs = element_dofs + [self.springs.pair_dofs]
+            element_dofs = [*element_dofs, self.springs.pair_dofs]
         self.element_dofs = element_dofs
         self.dofs = DofMap.identity(self.free)
         self._free_assembler = DofAssembler(self.n_dofs, self.dofs, element_dofs)
@@ -110,17 +117,18 @@ class _RodModel:
         _, _, blocks = self.evaluate(q, True)
         return self._free_assembler.hessian(blocks)
 
-    def _with_springs(self, q: np.ndarray, energy: float, grad: np.ndarray, blocks,
-                      want_hessian: bool):
+    def _with_springs(
+        self, q: np.ndarray, energy: float, grad: np.ndarray, blocks, want_hessian: bool
+    ):
         """Add the spring joints (if any) to an evaluation: energy (J), gradient, blocks."""
         if self.springs is None:
             return energy, grad, blocks
         e, g, h = self.springs.evaluate(q, want_hessian)
-        return energy + e, grad + g, (blocks + [h] if want_hessian else None)
+        return energy + e, grad + g, ([*blocks, h] if want_hessian else None)
 
     def positions(self, q: np.ndarray) -> np.ndarray:
         """Node positions (N, 3) of DOF vector ``q`` (a view)."""
-        return q[:self.n_position_dofs].reshape(-1, 3)
+        return q[: self.n_position_dofs].reshape(-1, 3)
 
     def with_prescribed(self, q: np.ndarray, fraction: float) -> np.ndarray:
         """Copy of ``q`` with the rod ends moved to ``fraction`` of the actuation."""
@@ -132,15 +140,14 @@ class _RodModel:
         """Diagonal mass (kg per position DOF, kg m² per twist DOF): rho A l per node."""
         mass = np.zeros(self.n_dofs)
         node_mass = self.section.density * self.section.area * self.network.node_lengths()
-        mass[:self.n_position_dofs] = np.repeat(node_mass, 3)
-        mass[self.n_position_dofs:] = self.section.twist_inertia * self._twist_lengths()
+        mass[: self.n_position_dofs] = np.repeat(node_mass, 3)
+        mass[self.n_position_dofs :] = self.section.twist_inertia * self._twist_lengths()
         return mass
 
     def body_force(self, per_length: np.ndarray) -> np.ndarray:
         """Generalised force of a uniform force per unit rod length ``per_length`` (N/m, 3)."""
         force = np.zeros(self.n_dofs)
-        force[:self.n_position_dofs] = np.outer(self.network.node_lengths(),
-                                                per_length).ravel()
+        force[: self.n_position_dofs] = np.outer(self.network.node_lengths(), per_length).ravel()
         return force
 
     def axial_strain(self, q: np.ndarray) -> np.ndarray:
@@ -161,11 +168,12 @@ class CentrelineModel(_RodModel):
 
     name = "centreline"
 
-    def __init__(self, network: RodNetwork, section: Section,
-                 springs: SpringJoints | None = None):
+    def __init__(self, network: RodNetwork, section: Section, springs: SpringJoints | None = None):
         if not section.isotropic:
-            raise ValueError("the centreline model needs an isotropic (circular) section; "
-                             "use the full model for anisotropic sections")
+            raise ValueError(
+                "the centreline model needs an isotropic (circular) section; "
+                "use the full model for anisotropic sections"
+            )
         super().__init__(network, section, 3 * network.n_nodes, springs)
         self.EI = np.full(len(network.stencils), section.EI[0])
         self._stretch_dofs = _node_dofs(network.edges)
@@ -188,5 +196,6 @@ class CentrelineModel(_RodModel):
         e_b, g_b, h_b = bend_batch(x, net.stencils, net.voronoi_lengths, self.EI, want_hessian)
         dofs = [self._stretch_dofs, self._bend_dofs]
         grad = scatter_gradient(self.n_dofs, dofs, [g_s, g_b])
-        return self._with_springs(q, e_s + e_b, grad, [h_s, h_b] if want_hessian else None,
-                                  want_hessian)
+        return self._with_springs(
+            q, e_s + e_b, grad, [h_s, h_b] if want_hessian else None, want_hessian
+        )

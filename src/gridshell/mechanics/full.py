@@ -16,16 +16,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from gridshell.solvers.assembly import scatter_gradient
-from gridshell.mechanics.energies.frames import edge_tangents, initial_frames, reference_twist, transport_frames
+from gridshell.mechanics.centreline import SpringJoints, _node_dofs, _RodModel
+from gridshell.mechanics.energies.frames import (
+    edge_tangents,
+    initial_frames,
+    reference_twist,
+    transport_frames,
+)
 from gridshell.mechanics.energies.material_bending import material_bend_batch
 from gridshell.mechanics.energies.stretching import stretch_batch
 from gridshell.mechanics.energies.twisting import twist_batch
-from gridshell.mechanics.centreline import SpringJoints, _node_dofs, _RodModel
 from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.section import Section
+from gridshell.solvers.assembly import scatter_gradient
 
-UP = np.array([0.0, 0.0, 1.0])   # m1 of the flat rods points up: EI1 bends them out of plane
+UP = np.array([0.0, 0.0, 1.0])  # m1 of the flat rods points up: EI1 bends them out of plane
 
 
 class FullModel(_RodModel):
@@ -33,8 +38,7 @@ class FullModel(_RodModel):
 
     name = "full"
 
-    def __init__(self, network: RodNetwork, section: Section,
-                 springs: SpringJoints | None = None):
+    def __init__(self, network: RodNetwork, section: Section, springs: SpringJoints | None = None):
         n_pos = 3 * network.n_nodes
         super().__init__(network, section, n_pos + network.n_edges, springs)
         self.EI1, self.EI2 = section.EI
@@ -44,19 +48,28 @@ class FullModel(_RodModel):
         self.a1, self.a2 = initial_frames(x, network.edges, network.stencil_edges, UP)
         s = len(network.stencils)
         self.ref_twist = np.zeros(s)
-        self.kappa_bar = np.zeros((s, 2))     # naturally straight
-        self.twist_bar = np.zeros(s)          # and untwisted
+        self.kappa_bar = np.zeros((s, 2))  # naturally straight
+        self.twist_bar = np.zeros(s)  # and untwisted
         self._stretch_dofs = _node_dofs(network.edges)
         st = network.stencils
         theta = n_pos + network.stencil_edges
         self._stencil_dofs = np.concatenate(
-            [_node_dofs(st[:, [0]]), theta[:, [0]], _node_dofs(st[:, [1]]), theta[:, [1]],
-             _node_dofs(st[:, [2]])], axis=1)
-        first_edges = np.array([np.flatnonzero(network.edge_rod == r)[0]
-                                for r in range(len(network.rods))])
+            [
+                _node_dofs(st[:, [0]]),
+                theta[:, [0]],
+                _node_dofs(st[:, [1]]),
+                theta[:, [1]],
+                _node_dofs(st[:, [2]]),
+            ],
+            axis=1,
+        )
+        first_edges = np.array(
+            [np.flatnonzero(network.edge_rod == r)[0] for r in range(len(network.rods))]
+        )
         pinned = n_pos + first_edges if section.isotropic else []
         self.assembler = self._assembler(
-            [self._stretch_dofs, self._stencil_dofs, self._stencil_dofs], extra_fixed=pinned)
+            [self._stretch_dofs, self._stencil_dofs, self._stencil_dofs], extra_fixed=pinned
+        )
 
     def _twist_lengths(self) -> np.ndarray:
         return self.network.rest_lengths
@@ -70,21 +83,39 @@ class FullModel(_RodModel):
 
     def _terms(self, q: np.ndarray, want_hessian: bool):
         net = self.network
-        x, theta = self.positions(q), q[self.n_position_dofs:]
+        x, theta = self.positions(q), q[self.n_position_dofs :]
         _, a1, a2, twist = self._frames(x)
         stretch = stretch_batch(x, net.edges, net.rest_lengths, self.EA, want_hessian)
-        bend = material_bend_batch(x, theta, net.stencils, net.stencil_edges, a1, a2,
-                                   net.voronoi_lengths, self.EI1, self.EI2, self.kappa_bar,
-                                   want_hessian)
-        twisting = twist_batch(x, theta, net.stencils, net.stencil_edges, twist,
-                               net.voronoi_lengths, self.GJ, self.twist_bar, want_hessian)
+        bend = material_bend_batch(
+            x,
+            theta,
+            net.stencils,
+            net.stencil_edges,
+            a1,
+            a2,
+            net.voronoi_lengths,
+            self.EI1,
+            self.EI2,
+            self.kappa_bar,
+            want_hessian,
+        )
+        twisting = twist_batch(
+            x,
+            theta,
+            net.stencils,
+            net.stencil_edges,
+            twist,
+            net.voronoi_lengths,
+            self.GJ,
+            self.twist_bar,
+            want_hessian,
+        )
         return stretch, bend, twisting
 
     def energies(self, q: np.ndarray) -> dict[str, float]:
         """Elastic energy split (J): stretch, bend, twist."""
         stretch, bend, twisting = self._terms(q, False)
-        return {"stretch": float(stretch[0]), "bend": float(bend[0]),
-                "twist": float(twisting[0])}
+        return {"stretch": float(stretch[0]), "bend": float(bend[0]), "twist": float(twisting[0])}
 
     def evaluate(self, q: np.ndarray, want_hessian: bool = True):
         """Elastic (+ spring) energy (J), full gradient and element Hessian blocks (or None)."""
@@ -92,8 +123,9 @@ class FullModel(_RodModel):
         dofs = [self._stretch_dofs, self._stencil_dofs, self._stencil_dofs]
         grad = scatter_gradient(self.n_dofs, dofs, [t[1] for t in terms])
         energy = sum(t[0] for t in terms)
-        return self._with_springs(q, energy, grad,
-                                  [t[2] for t in terms] if want_hessian else None, want_hessian)
+        return self._with_springs(
+            q, energy, grad, [t[2] for t in terms] if want_hessian else None, want_hessian
+        )
 
     def commit(self, q: np.ndarray) -> None:
         """Make ``q`` the base of frame transport and reference twist."""

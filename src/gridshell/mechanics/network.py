@@ -11,7 +11,8 @@ is listed in :attr:`RodNetwork.merged_ends`.
 
 With ``joint="spring"`` (the spring methods of section 3.2) each crossing is instead TWO
 coincident nodes, one on each rod, listed in :attr:`RodNetwork.spring_pairs`; the rods then
-share no node and are joined only by the spring energy of :mod:`gridshell.mechanics.energies.spring`.
+share no node and are joined only by the spring energy of
+:mod:`gridshell.mechanics.energies.spring`.
 
 Only the first and last node of each rod are prescribed (moved from the footprint onto the final
 boundary); all other positions are free. Lengths in metres.
@@ -19,6 +20,7 @@ boundary); all other positions are free. Lengths in metres.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,19 +43,19 @@ class RodNetwork:
     ``spring_pairs`` (c, 2) lists the node pairs joined by a spring (empty for shared nodes).
     """
 
-    rest_positions: np.ndarray      # (N, 3)
+    rest_positions: np.ndarray  # (N, 3)
     rods: tuple[np.ndarray, ...]
-    edges: np.ndarray               # (m, 2)
-    edge_rod: np.ndarray            # (m,)
-    rest_lengths: np.ndarray        # (m,)
-    stencils: np.ndarray            # (s, 3)
-    stencil_edges: np.ndarray       # (s, 2)
-    stencil_rod: np.ndarray         # (s,)
-    voronoi_lengths: np.ndarray     # (s,)
-    fixed_nodes: np.ndarray         # (f,)
-    fixed_start: np.ndarray         # (f, 3)
-    fixed_final: np.ndarray         # (f, 3)
-    crossing_nodes: np.ndarray      # (c,)
+    edges: np.ndarray  # (m, 2)
+    edge_rod: np.ndarray  # (m,)
+    rest_lengths: np.ndarray  # (m,)
+    stencils: np.ndarray  # (s, 3)
+    stencil_edges: np.ndarray  # (s, 2)
+    stencil_rod: np.ndarray  # (s,)
+    voronoi_lengths: np.ndarray  # (s,)
+    fixed_nodes: np.ndarray  # (f,)
+    fixed_start: np.ndarray  # (f, 3)
+    fixed_final: np.ndarray  # (f, 3)
+    crossing_nodes: np.ndarray  # (c,)
     rod_labels: tuple[str, ...] = ()
     merged_ends: tuple[str, ...] = ()
     spring_pairs: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
@@ -92,12 +94,16 @@ class RodNetwork:
         return self.fixed_start + fraction * (self.fixed_final - self.fixed_start)
 
 
-def network_from_polylines(positions: np.ndarray, rods: list[np.ndarray],
-                           fixed_nodes: np.ndarray, fixed_final: np.ndarray,
-                           crossing_nodes: np.ndarray | None = None,
-                           rod_labels: tuple[str, ...] = (),
-                           merged_ends: tuple[str, ...] = (),
-                           spring_pairs: np.ndarray | None = None) -> RodNetwork:
+def network_from_polylines(
+    positions: np.ndarray,
+    rods: list[np.ndarray],
+    fixed_nodes: np.ndarray,
+    fixed_final: np.ndarray,
+    crossing_nodes: np.ndarray | None = None,
+    rod_labels: tuple[str, ...] = (),
+    merged_ends: tuple[str, ...] = (),
+    spring_pairs: np.ndarray | None = None,
+) -> RodNetwork:
     """Build a network from node positions and each rod's ordered node list.
 
     Nodes are renumbered by reverse Cuthill-McKee on the node graph so that the stiffness
@@ -111,15 +117,21 @@ def network_from_polylines(positions: np.ndarray, rods: list[np.ndarray],
     positions = positions[order]
     rods = [new_index[r] for r in rods]
     fixed_nodes = new_index[np.asarray(fixed_nodes, dtype=np.int64)]
-    crossing = (new_index[np.asarray(crossing_nodes, dtype=np.int64)]
-                if crossing_nodes is not None else np.zeros(0, dtype=np.int64))
-    pairs = (new_index[np.asarray(spring_pairs, dtype=np.int64)].reshape(-1, 2)
-             if spring_pairs is not None else np.zeros((0, 2), dtype=np.int64))
+    crossing = (
+        new_index[np.asarray(crossing_nodes, dtype=np.int64)]
+        if crossing_nodes is not None
+        else np.zeros(0, dtype=np.int64)
+    )
+    pairs = (
+        new_index[np.asarray(spring_pairs, dtype=np.int64)].reshape(-1, 2)
+        if spring_pairs is not None
+        else np.zeros((0, 2), dtype=np.int64)
+    )
 
     edges, edge_rod, stencils, stencil_edges, stencil_rod = [], [], [], [], []
     for r, nodes in enumerate(rods):
         first = len(edges)
-        edges.extend(zip(nodes[:-1], nodes[1:]))
+        edges.extend(itertools.pairwise(nodes))
         edge_rod.extend([r] * (len(nodes) - 1))
         for k in range(1, len(nodes) - 1):
             stencils.append((nodes[k - 1], nodes[k], nodes[k + 1]))
@@ -132,14 +144,21 @@ def network_from_polylines(positions: np.ndarray, rods: list[np.ndarray],
     stencil_edges = np.array(stencil_edges, dtype=np.int64).reshape(-1, 2)
     voronoi = 0.5 * (rest[stencil_edges[:, 0]] + rest[stencil_edges[:, 1]])
     return RodNetwork(
-        rest_positions=positions, rods=tuple(rods), edges=edges,
-        edge_rod=np.array(edge_rod, dtype=np.int64), rest_lengths=rest,
+        rest_positions=positions,
+        rods=tuple(rods),
+        edges=edges,
+        edge_rod=np.array(edge_rod, dtype=np.int64),
+        rest_lengths=rest,
         stencils=np.array(stencils, dtype=np.int64).reshape(-1, 3),
-        stencil_edges=stencil_edges, stencil_rod=np.array(stencil_rod, dtype=np.int64),
-        voronoi_lengths=voronoi, fixed_nodes=fixed_nodes,
+        stencil_edges=stencil_edges,
+        stencil_rod=np.array(stencil_rod, dtype=np.int64),
+        voronoi_lengths=voronoi,
+        fixed_nodes=fixed_nodes,
         fixed_start=positions[fixed_nodes].copy(),
         fixed_final=np.asarray(fixed_final, dtype=float).reshape(-1, 3),
-        crossing_nodes=crossing, rod_labels=tuple(rod_labels), merged_ends=tuple(merged_ends),
+        crossing_nodes=crossing,
+        rod_labels=tuple(rod_labels),
+        merged_ends=tuple(merged_ends),
         spring_pairs=pairs,
     )
 
@@ -160,20 +179,29 @@ def single_rod_network(start, end, n_edges: int, final_start=None, final_end=Non
         raise ValueError(f"a rod needs at least 2 edges, got {n_edges}")
     s = np.linspace(0.0, 1.0, n_edges + 1)[:, None]
     positions = start + s * (end - start)
-    final = np.stack([start if final_start is None else final_start,
-                      end if final_end is None else final_end])
-    return network_from_polylines(positions, [np.arange(n_edges + 1)],
-                                  np.array([0, n_edges]), final)
+    final = np.stack(
+        [start if final_start is None else final_start, end if final_end is None else final_end]
+    )
+    return network_from_polylines(
+        positions, [np.arange(n_edges + 1)], np.array([0, n_edges]), final
+    )
 
 
-def gridshell_network(layout: GridLayout, nodes_per_cell: int = 4,
-                      min_end_fraction: float = 0.05, joint: str = "shared") -> RodNetwork:
+def gridshell_network(
+    layout: GridLayout,
+    nodes_per_cell: int = 4,
+    min_end_fraction: float = 0.05,
+    joint: str = "shared",
+) -> RodNetwork:
     """Rod network of a gridshell layout; ``joint`` is "shared" (mapping method) or "spring"
     (two coincident nodes per crossing), see the module docstring."""
     if joint not in NETWORK_JOINTS:
         raise ValueError(f"unknown network joint {joint!r}; expected one of {NETWORK_JOINTS}")
-    if isinstance(nodes_per_cell, bool) or int(nodes_per_cell) != nodes_per_cell \
-            or nodes_per_cell < 1:
+    if (
+        isinstance(nodes_per_cell, bool)
+        or int(nodes_per_cell) != nodes_per_cell
+        or nodes_per_cell < 1
+    ):
         raise ValueError(f"nodes_per_cell must be an integer >= 1, got {nodes_per_cell!r}")
     if not 0.0 <= min_end_fraction < 1.0:
         raise ValueError(f"min_end_fraction must lie in [0, 1), got {min_end_fraction!r}")
@@ -186,8 +214,9 @@ def gridshell_network(layout: GridLayout, nodes_per_cell: int = 4,
         return len(points) - 1
 
     crossing_node = [new_node(p) for p in layout.crossing_points]
-    partner = ([new_node(p) for p in layout.crossing_points] if joint == "spring"
-               else crossing_node)                 # the y-rod's node at each crossing
+    partner = (
+        [new_node(p) for p in layout.crossing_points] if joint == "spring" else crossing_node
+    )  # the y-rod's node at each crossing
     rod_crossings: dict[int, list[tuple[float, int]]] = {r: [] for r in range(len(layout.rods))}
     for c, (ia, ib) in enumerate(layout.crossings):
         p = layout.crossing_points[c]
@@ -197,30 +226,39 @@ def gridshell_network(layout: GridLayout, nodes_per_cell: int = 4,
     d_x, d_y = layout.spacing
     rods, fixed, finals, merged = [], [], [], []
     for r, rod in enumerate(layout.rods):
-        edge = (d_y if rod.axis == 0 else d_x) / nodes_per_cell   # crossings are a cell apart
-        stations = sorted(rod_crossings[r])                         # (coordinate, node)
+        edge = (d_y if rod.axis == 0 else d_x) / nodes_per_cell  # crossings are a cell apart
+        stations = sorted(rod_crossings[r])  # (coordinate, node)
         for side, along in ((0, -rod.half_length), (1, rod.half_length)):
             nearest = (stations[0] if side == 0 else stations[-1]) if stations else None
             gap = abs(along - nearest[0]) if nearest else np.inf
             if gap < min_end_fraction * edge and nearest[1] not in fixed:
-                end_node = nearest[1]                # merge a negligible stub into the crossing
-                merged.append(f"{rod.label}{'-' if side == 0 else '+'} end {gap:.3g} m from "
-                              "its crossing: merged into it")
+                end_node = nearest[1]  # merge a negligible stub into the crossing
+                merged.append(
+                    f"{rod.label}{'-' if side == 0 else '+'} end {gap:.3g} m from "
+                    "its crossing: merged into it"
+                )
             else:
                 end_node = new_node(rod.footprint_ends[side])
                 stations.insert(0 if side == 0 else len(stations), (along, end_node))
             fixed.append(end_node)
             finals.append([*rod.final_ends[side], 0.0])
         nodes = [stations[0][1]]
-        for (s0, _), (s1, n1) in zip(stations[:-1], stations[1:]):
+        for (s0, _), (s1, n1) in itertools.pairwise(stations):
             nodes.extend(_interior_nodes(rod, s0, s1, edge, new_node))
             nodes.append(n1)
         rods.append(np.array(nodes, dtype=np.int64))
     pairs = np.array([crossing_node, partner], dtype=np.int64).T if joint == "spring" else None
     crossings = crossing_node + partner if joint == "spring" else crossing_node
-    return network_from_polylines(np.array(points), rods, np.array(fixed), np.array(finals),
-                                  np.array(crossings), tuple(r.label for r in layout.rods),
-                                  tuple(merged), pairs)
+    return network_from_polylines(
+        np.array(points),
+        rods,
+        np.array(fixed),
+        np.array(finals),
+        np.array(crossings),
+        tuple(r.label for r in layout.rods),
+        tuple(merged),
+        pairs,
+    )
 
 
 def _interior_nodes(rod, s0: float, s1: float, edge: float, new_node) -> list[int]:
@@ -238,9 +276,13 @@ def _check_layout(layout: GridLayout) -> None:
     """Reject layouts no rod network can represent (zero spacing, rods of no length)."""
     d_x, d_y = layout.spacing
     if not (np.isfinite(d_x) and np.isfinite(d_y) and d_x > 0 and d_y > 0):
-        raise ValueError(f"grid spacing must be positive and finite, got d_x={d_x:.6g} m, "
-                         f"d_y={d_y:.6g} m (check R_x2, theta_x2, R_y2, theta_y2)")
+        raise ValueError(
+            f"grid spacing must be positive and finite, got d_x={d_x:.6g} m, "
+            f"d_y={d_y:.6g} m (check R_x2, theta_x2, R_y2, theta_y2)"
+        )
     for rod in layout.rods:
         if not (np.isfinite(rod.half_length) and rod.half_length > 0):
-            raise ValueError(f"rod {rod.label} has half length {rod.half_length:.6g} m; "
-                             "it must be positive and finite")
+            raise ValueError(
+                f"rod {rod.label} has half length {rod.half_length:.6g} m; "
+                "it must be positive and finite"
+            )

@@ -35,8 +35,9 @@ class Section:
         if self.radius_2 is not None and not (np.isfinite(self.radius_2) and self.radius_2 > 0):
             raise ValueError(f"section radius_2 must be a positive number, got {self.radius_2!r}")
         if not -1.0 < self.poisson_ratio <= 0.5:
-            raise ValueError(f"section poisson_ratio must lie in (-1, 0.5], got "
-                             f"{self.poisson_ratio!r}")
+            raise ValueError(
+                f"section poisson_ratio must lie in (-1, 0.5], got {self.poisson_ratio!r}"
+            )
 
     @property
     def semi_axes(self) -> tuple[float, float]:
@@ -66,20 +67,22 @@ class Section:
     def EI(self) -> tuple[float, float]:
         """Bending stiffnesses (N m²) for curvature about m1 (kappa1) and about m2 (kappa2)."""
         r1, r2 = self.semi_axes
-        return (self.youngs_modulus * np.pi * r1 * r2 ** 3 / 4.0,
-                self.youngs_modulus * np.pi * r1 ** 3 * r2 / 4.0)
+        return (
+            self.youngs_modulus * np.pi * r1 * r2**3 / 4.0,
+            self.youngs_modulus * np.pi * r1**3 * r2 / 4.0,
+        )
 
     @property
     def GJ(self) -> float:
         """Torsional stiffness (N m²); for an ellipse J = pi r1³ r2³ / (r1² + r2²)."""
         r1, r2 = self.semi_axes
-        return self.shear_modulus * np.pi * r1 ** 3 * r2 ** 3 / (r1 ** 2 + r2 ** 2)
+        return self.shear_modulus * np.pi * r1**3 * r2**3 / (r1**2 + r2**2)
 
     @property
     def twist_inertia(self) -> float:
         """Polar mass moment of inertia per unit length (kg m), rho (I1 + I2)."""
         r1, r2 = self.semi_axes
-        return self.density * np.pi * r1 * r2 * (r1 ** 2 + r2 ** 2) / 4.0
+        return self.density * np.pi * r1 * r2 * (r1**2 + r2**2) / 4.0
 
     def as_dict(self) -> dict:
         return asdict(self)

@@ -7,7 +7,8 @@ equilibrium of the energy restricted to symmetric configurations: Newton can wor
 representative node per orbit (with the components its mirrors leave free), which cuts the
 unknowns 4- or 8-fold and the factorisation cost even more. The restriction cannot see
 asymmetric modes, so stability is certified on the full Hessian (see
-:meth:`gridshell.mechanics.centreline._RodModel.free_hessian`). Positions only: the centreline model.
+:meth:`gridshell.mechanics.centreline._RodModel.free_hessian`). Positions only: the centreline
+model.
 """
 
 from __future__ import annotations
@@ -15,12 +16,16 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from gridshell.solvers.dofmap import DofMap
 from gridshell.mechanics.network import RodNetwork
+from gridshell.solvers.dofmap import DofMap
 
 _SWAP = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-CANDIDATES = [np.diag([sx, sy, 1.0]) @ swap for swap in (np.eye(3), _SWAP)
-              for sx in (1.0, -1.0) for sy in (1.0, -1.0)]
+CANDIDATES = [
+    np.diag([sx, sy, 1.0]) @ swap
+    for swap in (np.eye(3), _SWAP)
+    for sx in (1.0, -1.0)
+    for sy in (1.0, -1.0)
+]
 
 
 def _node_permutation(network: RodNetwork, g: np.ndarray, tol: float) -> np.ndarray | None:
@@ -41,8 +46,7 @@ def _element_keys(rows: np.ndarray, n_nodes: int) -> np.ndarray:
 def _is_symmetry(network: RodNetwork, g: np.ndarray, perm: np.ndarray, tol: float) -> bool:
     n = network.n_nodes
     for rows in (network.edges, network.stencils):
-        if len(rows) and not np.array_equal(_element_keys(perm[rows], n),
-                                            _element_keys(rows, n)):
+        if len(rows) and not np.array_equal(_element_keys(perm[rows], n), _element_keys(rows, n)):
             return False
     slot = np.full(n, -1, dtype=np.int64)
     slot[network.fixed_nodes] = np.arange(len(network.fixed_nodes))
@@ -76,31 +80,32 @@ def _fixed_space(stabiliser: np.ndarray) -> np.ndarray:
         if np.linalg.norm(v) > 1e-9:
             basis.append(v / np.linalg.norm(v))
     out = np.zeros((3, 3))
-    out[:, :len(basis)] = np.array(basis).T.reshape(3, -1)
+    out[:, : len(basis)] = np.array(basis).T.reshape(3, -1)
     return out
 
 
-def symmetric_dofmap(network: RodNetwork, free_dofs: np.ndarray,
-                     group: list[tuple[np.ndarray, np.ndarray]]) -> DofMap:
+def symmetric_dofmap(
+    network: RodNetwork, free_dofs: np.ndarray, group: list[tuple[np.ndarray, np.ndarray]]
+) -> DofMap:
     """Unknowns of the symmetric configurations: one set per orbit of free nodes.
 
     A node of an orbit gets its position from the orbit representative's unknowns through the
     mirror that carries the representative onto it; components a mirror plane pins (e.g. y on
     the plane y = 0) are not unknowns and keep their (symmetric) value.
     """
-    mirrors = np.array([g for g, _ in group])                      # (G, 3, 3)
-    images = np.array([perm for _, perm in group])                 # (G, N)
+    mirrors = np.array([g for g, _ in group])  # (G, 3, 3)
+    images = np.array([perm for _, perm in group])  # (G, N)
     nodes = np.unique(free_dofs[free_dofs < 3 * network.n_nodes] // 3)
-    rep = images[:, nodes].min(axis=0)                             # orbit representative
+    rep = images[:, nodes].min(axis=0)  # orbit representative
     reps, rep_slot = np.unique(rep, return_inverse=True)
-    stabilisers = images[:, reps] == reps                          # (G, R)
+    stabilisers = images[:, reps] == reps  # (G, R)
     kinds, kind_of_rep = np.unique(stabilisers.T, axis=0, return_inverse=True)
     bases = np.array([_fixed_space(mirrors[kind]) for kind in kinds])
-    basis = bases[kind_of_rep.ravel()]                             # (R, 3, 3)
-    width = (np.abs(basis).sum(axis=1) > 0).sum(axis=1)            # unknowns per orbit
+    basis = bases[kind_of_rep.ravel()]  # (R, 3, 3)
+    width = (np.abs(basis).sum(axis=1) > 0).sum(axis=1)  # unknowns per orbit
     offset = np.concatenate([[0], np.cumsum(width)])
-    carrier = np.argmax(images[:, rep] == nodes, axis=0)           # mirror: rep -> node
-    image = np.einsum("nij,njk->nik", mirrors[carrier], basis[rep_slot])   # (n, 3, 3)
+    carrier = np.argmax(images[:, rep] == nodes, axis=0)  # mirror: rep -> node
+    image = np.einsum("nij,njk->nik", mirrors[carrier], basis[rep_slot])  # (n, 3, 3)
     nonzero = np.abs(image) > 1e-12
     if np.any(nonzero.sum(axis=2) > 1):
         raise ValueError("mirror map mixes unknowns; not a coordinate symmetry")
@@ -108,6 +113,7 @@ def symmetric_dofmap(network: RodNetwork, free_dofs: np.ndarray,
     full = 3 * nodes[node_idx] + axis
     reduced = offset[rep_slot[node_idx]] + column
     coef = image[node_idx, axis, column]
-    description = (f"{len(group)}-fold mirror symmetry: {len(free_dofs)} free DOFs -> "
-                   f"{offset[-1]} unknowns")
+    description = (
+        f"{len(group)}-fold mirror symmetry: {len(free_dofs)} free DOFs -> {offset[-1]} unknowns"
+    )
     return DofMap(full, reduced, coef, int(offset[-1]), description)

@@ -42,8 +42,14 @@ from dataclasses import asdict, dataclass
 import cma
 import numpy as np
 
-from gridshell.optimize.protocol import (AskTellOptimiser, is_int, validate_bounds, validate_initial,
-                       validate_scores, validate_seed)
+from gridshell.optimize.protocol import (
+    AskTellOptimiser,
+    is_int,
+    validate_bounds,
+    validate_initial,
+    validate_scores,
+    validate_seed,
+)
 
 RESTART_FROM = ("best", "initial")
 
@@ -237,7 +243,7 @@ class CMAES(AskTellOptimiser):
             "verb_log": 0,
         }
         strategy = cma.CMAEvolutionStrategy(x0, self.settings.sigma0, options)
-        strategy.inject([x0], force=True)   # the start itself is scored in the first generation
+        strategy.inject([x0], force=True)  # the start itself is scored in the first generation
         return strategy
 
     def _sample(self) -> np.ndarray:
@@ -263,8 +269,10 @@ class CMAES(AskTellOptimiser):
         if not conditions:
             return
         budget_left = self._evaluations < self.settings.max_evaluations
-        if budget_left and "maxfevals" not in conditions and (
-            self._restarts_done < self.settings.restarts
+        if (
+            budget_left
+            and "maxfevals" not in conditions
+            and (self._restarts_done < self.settings.restarts)
         ):
             self._restart()
             return

@@ -97,8 +97,8 @@ class FitnessSettings:
     material limit); ``require_stable``: reject unstable equilibria; ``constraints``: GC3/GC5
     bounds and thresholds; ``simulation``: forward-simulation settings;
     ``final_angle_reading``: how final angles map to boundary points
-    (:mod:`gridshell.design.layout`); ``graded``: tell the optimiser the finite graded values instead
-    of ``+inf`` for infeasible designs (histories always store ``+inf``); None chooses per
+    (:mod:`gridshell.design.layout`); ``graded``: tell the optimiser the finite graded values
+    instead of ``+inf`` for infeasible designs (histories always store ``+inf``); None chooses per
     optimiser (:func:`gridshell.optimize.run.run_design`: graded for CMA-ES, +inf for the GA as
     in the paper); ``shape_penalty_weight``: weight ``w > 0`` of the excess in the graded value
     of a shape over the strain limit or below the ground, ``eq22 + w m`` (module docstring).
@@ -156,15 +156,15 @@ def check_result(result: SimulationResult, settings: FitnessSettings) -> Evaluat
     if not result.converged:
         return _reject("convergence", f"not converged: {result.reason}", simulated=True)
     if settings.require_stable and not result.stability.stable:
-        return _reject("stability", f"unstable equilibrium: {result.stability.method}",
-                       simulated=True)
+        return _reject(
+            "stability", f"unstable equilibrium: {result.stability.method}", simulated=True
+        )
     reasons, measure = [], 0.0
     if not result.gc7_ok:
         reasons.append(f"GC7: node below the ground, z_min = {result.z_min:.4g} m")
         measure += -result.z_min / (settings.strain_limit * result.error.equivalent_radius)
     if result.max_strain > settings.strain_limit:
-        reasons.append(f"strain {result.max_strain:.4g} above the limit "
-                       f"{settings.strain_limit:g}")
+        reasons.append(f"strain {result.max_strain:.4g} above the limit {settings.strain_limit:g}")
         measure += result.max_strain / settings.strain_limit - 1.0
     fitness = float(result.error.fitness)
     if reasons:
@@ -188,8 +188,9 @@ def evaluate_genes(target, n: int, genes: np.ndarray, settings: FitnessSettings)
     try:
         result = simulate(design, settings.simulation)
     except (ValueError, ArithmeticError) as exc:
-        return _reject("convergence", f"simulation failed: {type(exc).__name__}: {exc}",
-                       simulated=True)
+        return _reject(
+            "convergence", f"simulation failed: {type(exc).__name__}: {exc}", simulated=True
+        )
     return check_result(result, settings)
 
 
@@ -221,10 +222,8 @@ class FitnessEvaluator:
     simulations run so far; ``cache`` maps gene bytes to :class:`Evaluation`.
     """
 
-    def __init__(self, target, n: int, settings: FitnessSettings | None = None,
-                 workers: int = 1):
-        if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) \
-                or workers < 1:
+    def __init__(self, target, n: int, settings: FitnessSettings | None = None, workers: int = 1):
+        if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
             raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
         self.target = target
         self.n = check_rods_per_direction(n)
@@ -272,7 +271,7 @@ class FitnessEvaluator:
         missing = list(dict.fromkeys(k for k in keys if k not in self.cache))
         rows = [np.frombuffer(k, dtype=np.float64).copy() for k in missing]
         new = self._run(rows)
-        self.cache.update(zip(missing, new))
+        self.cache.update(zip(missing, new, strict=True))
         ran = sum(e.simulated for e in new)
         self.n_simulations += ran
         return [self.cache[k] for k in keys], ran
@@ -285,7 +284,9 @@ class FitnessEvaluator:
     def _executor(self) -> ProcessPoolExecutor:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-                initializer=_init_worker, initargs=(self.target, self.n, self.settings))
+                max_workers=self.workers,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=_init_worker,
+                initargs=(self.target, self.n, self.settings),
+            )
         return self._pool
-

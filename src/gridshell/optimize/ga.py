@@ -81,8 +81,15 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from gridshell.optimize.protocol import (AskTellOptimiser, is_int, restore_generator, validate_bounds,
-                       validate_initial, validate_scores, validate_seed)
+from gridshell.optimize.protocol import (
+    AskTellOptimiser,
+    is_int,
+    restore_generator,
+    validate_bounds,
+    validate_initial,
+    validate_scores,
+    validate_seed,
+)
 
 STALL_TESTS = ("average_change", "geometric_weighted")
 MIN_STEP = math.sqrt(np.finfo(float).eps)
@@ -488,12 +495,21 @@ class GeneticAlgorithm(AskTellOptimiser):
         parents = self._rng.permutation(stochastic_uniform(expectation, s.parent_count, self._rng))
         a, b = parents[0 : 2 * s.crossover_count : 2], parents[1 : 2 * s.crossover_count : 2]
         crossed = heuristic_crossover(
-            population[a], population[b], f[a], f[b], s.crossover_ratio,
-            self.lower, self.upper, self._rng,
+            population[a],
+            population[b],
+            f[a],
+            f[b],
+            s.crossover_ratio,
+            self.lower,
+            self.upper,
+            self._rng,
         )
         mutated = adaptive_feasible_mutation(
-            population[parents[2 * s.crossover_count :]], self._step,
-            self.lower, self.upper, self._rng,
+            population[parents[2 * s.crossover_count :]],
+            self._step,
+            self.lower,
+            self.upper,
+            self._rng,
         )
         children = np.clip(np.vstack([crossed, mutated]), self.lower, self.upper)
         return np.vstack([elites, children])

@@ -33,15 +33,20 @@ from __future__ import annotations
 import hashlib
 import pickle
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 import gridshell
-from gridshell.io.datasets import (cf_variable, fitness_units, gene_units, read_dataset,
-                               write_dataset)
+from gridshell.io.datasets import (
+    cf_variable,
+    fitness_units,
+    gene_units,
+    read_dataset,
+    write_dataset,
+)
 
 STATE = "optimizer_state"
 
@@ -108,36 +113,71 @@ class History:
         fitness = np.full((len(self.records), k), np.inf)
         reasons = np.full((len(self.records), k), "", dtype=object)
         for g, r in enumerate(self.records):
-            genes[g, :r.fitness.size], fitness[g, :r.fitness.size] = r.genes, r.fitness
-            reasons[g, :r.fitness.size] = r.reasons
+            genes[g, : r.fitness.size], fitness[g, : r.fitness.size] = r.genes, r.fitness
+            reasons[g, : r.fitness.size] = r.reasons
         best_f, best_g = self._best_so_far()
         units = fitness_units(self.target_kind)
         gene_kw = {"gene_units": " ".join(gene_units(self.gene_names))}
         data = {
-            "genes": cf_variable(("generation", "individual", "gene"), genes, "mixed",
-                          "chromosome (radii R_* in m, angles theta_* in rad)", **gene_kw),
-            "fitness": cf_variable(("generation", "individual"), fitness, units,
-                            "fitness of eq. (22); +inf: infeasible design"),
-            "reason": cf_variable(("generation", "individual"), reasons, "1",
-                           "'ok' or why the design is infeasible"),
-            "population_size": cf_variable("generation", sizes, "1", "individuals in the generation "
-                                    "(later entries along 'individual' are padding)"),
-            "best_fitness_so_far": cf_variable("generation", best_f, units,
-                                        "lowest fitness evaluated so far"),
-            "best_genes_so_far": cf_variable(("generation", "gene"), best_g, "mixed",
-                                      "chromosome of the lowest fitness so far", **gene_kw),
-            "n_simulations": cf_variable("generation", np.array([r.n_simulations for r in
-                                                          self.records], dtype=np.int64),
-                                  "1", "forward simulations run since the start"),
-            "wall_time": cf_variable("generation", np.array([r.wall_time for r in self.records]), "s",
-                              "wall-clock time since the start"),
-            STATE: cf_variable("state_byte", np.frombuffer(state, dtype=np.uint8), "1",
-                        "pickled optimiser state and fitness cache (for resuming)"),
+            "genes": cf_variable(
+                ("generation", "individual", "gene"),
+                genes,
+                "mixed",
+                "chromosome (radii R_* in m, angles theta_* in rad)",
+                **gene_kw,
+            ),
+            "fitness": cf_variable(
+                ("generation", "individual"),
+                fitness,
+                units,
+                "fitness of eq. (22); +inf: infeasible design",
+            ),
+            "reason": cf_variable(
+                ("generation", "individual"), reasons, "1", "'ok' or why the design is infeasible"
+            ),
+            "population_size": cf_variable(
+                "generation",
+                sizes,
+                "1",
+                "individuals in the generation (later entries along 'individual' are padding)",
+            ),
+            "best_fitness_so_far": cf_variable(
+                "generation", best_f, units, "lowest fitness evaluated so far"
+            ),
+            "best_genes_so_far": cf_variable(
+                ("generation", "gene"),
+                best_g,
+                "mixed",
+                "chromosome of the lowest fitness so far",
+                **gene_kw,
+            ),
+            "n_simulations": cf_variable(
+                "generation",
+                np.array([r.n_simulations for r in self.records], dtype=np.int64),
+                "1",
+                "forward simulations run since the start",
+            ),
+            "wall_time": cf_variable(
+                "generation",
+                np.array([r.wall_time for r in self.records]),
+                "s",
+                "wall-clock time since the start",
+            ),
+            STATE: cf_variable(
+                "state_byte",
+                np.frombuffer(state, dtype=np.uint8),
+                "1",
+                "pickled optimiser state and fitness cache (for resuming)",
+            ),
             **(final or {}),
         }
         coords = {
-            "generation": cf_variable("generation", np.arange(len(self.records)), "1",
-                               "generation index (initial population = 0)"),
+            "generation": cf_variable(
+                "generation",
+                np.arange(len(self.records)),
+                "1",
+                "generation index (initial population = 0)",
+            ),
             "gene": cf_variable("gene", self.gene_names, "1", "gene name (chromosome order)"),
         }
         return xr.Dataset(data, coords=coords, attrs=self._attrs(final is not None))
@@ -146,9 +186,8 @@ class History:
         return {
             "Conventions": "CF-1.8",
             "title": f"gridshell design history: {self.attrs.get('target_name')}, "
-                     f"{self.attrs.get('rods')} rods, {self.attrs.get('optimizer')}",
-            "history": f"{datetime.now(timezone.utc).isoformat(timespec='seconds')} "
-                       "gridshell design",
+            f"{self.attrs.get('rods')} rods, {self.attrs.get('optimizer')}",
+            "history": f"{datetime.now(UTC).isoformat(timespec='seconds')} gridshell design",
             "gridshell_version": gridshell.__version__,
             **self.attrs,
             "settings": self.config,
@@ -169,10 +208,15 @@ def read_history(path) -> tuple[str, list[GenerationRecord], bytes]:
     records = []
     for g in range(ds.sizes["generation"]):
         k = int(ds.population_size[g])
-        records.append(GenerationRecord(
-            genes=ds.genes.values[g, :k].copy(), fitness=ds.fitness.values[g, :k].copy(),
-            reasons=tuple(str(v) for v in ds.reason.values[g, :k]),
-            n_simulations=int(ds.n_simulations[g]), wall_time=float(ds.wall_time[g])))
+        records.append(
+            GenerationRecord(
+                genes=ds.genes.values[g, :k].copy(),
+                fitness=ds.fitness.values[g, :k].copy(),
+                reasons=tuple(str(v) for v in ds.reason.values[g, :k]),
+                n_simulations=int(ds.n_simulations[g]),
+                wall_time=float(ds.wall_time[g]),
+            )
+        )
     return ds.attrs["settings"], records, ds[STATE].values.tobytes()
 
 
@@ -187,41 +231,82 @@ def unpack_state(state: bytes) -> tuple[dict, dict]:
     return data["optimizer"], data["cache"]
 
 
-def final_variables(gene_names, target_kind: str, genes, fitness: float, reason: str,
-                    optimizer_genes, optimizer_fitness: float, n_simulations: int,
-                    refinement=None) -> dict:
+def final_variables(
+    gene_names,
+    target_kind: str,
+    genes,
+    fitness: float,
+    reason: str,
+    optimizer_genes,
+    optimizer_fitness: float,
+    n_simulations: int,
+    refinement=None,
+) -> dict:
     """Variables describing the end of a run (``refinement``: a
     :class:`~gridshell.optimize.refine.RefineOutcome` or None)."""
     units = fitness_units(target_kind)
     gene_kw = {"gene_units": " ".join(gene_units(gene_names))}
     out = {
-        "final_genes": cf_variable("gene", np.asarray(genes, dtype=float), "mixed",
-                            "chromosome of the final design", **gene_kw),
-        "final_fitness": cf_variable((), float(fitness), units, "eq. (22) of the final design",
-                              reason=reason),
-        "optimizer_best_genes": cf_variable("gene", np.asarray(optimizer_genes, dtype=float), "mixed",
-                                     "best chromosome found by the optimiser", **gene_kw),
-        "optimizer_best_fitness": cf_variable((), float(optimizer_fitness), units,
-                                       "eq. (22) of the optimiser's best design"),
-        "total_simulations": cf_variable((), np.int64(n_simulations), "1",
-                                  "forward simulations of the whole run, refinement and "
-                                  "final re-simulation included"),
+        "final_genes": cf_variable(
+            "gene",
+            np.asarray(genes, dtype=float),
+            "mixed",
+            "chromosome of the final design",
+            **gene_kw,
+        ),
+        "final_fitness": cf_variable(
+            (), float(fitness), units, "eq. (22) of the final design", reason=reason
+        ),
+        "optimizer_best_genes": cf_variable(
+            "gene",
+            np.asarray(optimizer_genes, dtype=float),
+            "mixed",
+            "best chromosome found by the optimiser",
+            **gene_kw,
+        ),
+        "optimizer_best_fitness": cf_variable(
+            (), float(optimizer_fitness), units, "eq. (22) of the optimiser's best design"
+        ),
+        "total_simulations": cf_variable(
+            (),
+            np.int64(n_simulations),
+            "1",
+            "forward simulations of the whole run, refinement and final re-simulation included",
+        ),
     }
     if refinement is not None:
         r = refinement
         out |= {
-            "refined_genes": cf_variable("gene", r.candidate_genes, "mixed",
-                                  "chromosome proposed by the refinement", **gene_kw),
-            "refined_fitness": cf_variable((), r.candidate_fitness, units, "eq. (22) of the proposed "
-                                    "chromosome, simulated from scratch (+inf: infeasible)",
-                                    reason=r.candidate_reason),
-            "refine_accepted": cf_variable((), np.int8(r.accepted), "1", "refinement accepted",
-                                    flag_values=np.array([0, 1], dtype=np.int8),
-                                    flag_meanings="false true"),
-            "refine_simulations": cf_variable((), np.int64(r.n_simulations), "1",
-                                       "forward simulations of the refinement"),
-            "refine_cost_start": cf_variable((), r.cost_start, "m3", "least-squares cost at the start"),
-            "refine_cost_end": cf_variable((), r.cost_end, "m3", "least-squares cost at the end",
-                                    message=r.message),
+            "refined_genes": cf_variable(
+                "gene",
+                r.candidate_genes,
+                "mixed",
+                "chromosome proposed by the refinement",
+                **gene_kw,
+            ),
+            "refined_fitness": cf_variable(
+                (),
+                r.candidate_fitness,
+                units,
+                "eq. (22) of the proposed chromosome, simulated from scratch (+inf: infeasible)",
+                reason=r.candidate_reason,
+            ),
+            "refine_accepted": cf_variable(
+                (),
+                np.int8(r.accepted),
+                "1",
+                "refinement accepted",
+                flag_values=np.array([0, 1], dtype=np.int8),
+                flag_meanings="false true",
+            ),
+            "refine_simulations": cf_variable(
+                (), np.int64(r.n_simulations), "1", "forward simulations of the refinement"
+            ),
+            "refine_cost_start": cf_variable(
+                (), r.cost_start, "m3", "least-squares cost at the start"
+            ),
+            "refine_cost_end": cf_variable(
+                (), r.cost_end, "m3", "least-squares cost at the end", message=r.message
+            ),
         }
     return out

@@ -39,8 +39,7 @@ def validate_initial(initial, lower: np.ndarray, upper: np.ndarray) -> np.ndarra
     x = np.atleast_2d(np.asarray(initial, dtype=float))
     if x.ndim != 2 or x.shape[1] != lower.size or x.shape[0] == 0:
         raise ValueError(
-            f"initial must have shape ({lower.size},) or (m, {lower.size}), "
-            f"got {np.shape(initial)}"
+            f"initial must have shape ({lower.size},) or (m, {lower.size}), got {np.shape(initial)}"
         )
     if not np.all(np.isfinite(x)):
         raise ValueError(f"initial must be finite, got {x.tolist()}")
@@ -76,7 +75,6 @@ def restore_generator(state: dict) -> np.random.Generator:
     bit_generator = getattr(np.random, state["bit_generator"])()
     bit_generator.state = state
     return np.random.Generator(bit_generator)
-
 
 
 class AskTellOptimiser:

@@ -112,8 +112,9 @@ def shape_residual(result: SimulationResult, target, samples_per_rod: int) -> np
         rest = net.rest_positions[nodes]
         s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(rest, axis=0), axis=1))])
         shape = result.positions[nodes]
-        points.append(np.column_stack([np.interp(fractions * s[-1], s, shape[:, k])
-                                       for k in range(3)]))
+        points.append(
+            np.column_stack([np.interp(fractions * s[-1], s, shape[:, k]) for k in range(3)])
+        )
         weights.append(np.full(samples_per_rod, np.sqrt(s[-1] / samples_per_rod)))
     points = np.vstack(points)
     _, distance = target.closest_points(points)
@@ -124,8 +125,16 @@ def shape_residual(result: SimulationResult, target, samples_per_rod: int) -> np
 class _Problem:
     """Residuals and their finite-difference Jacobian through warm-started equilibria."""
 
-    def __init__(self, evaluator: FitnessEvaluator, lower, upper, settings: RefineSettings,
-                 x0: np.ndarray, base: SimulationResult, start: np.ndarray):
+    def __init__(
+        self,
+        evaluator: FitnessEvaluator,
+        lower,
+        upper,
+        settings: RefineSettings,
+        x0: np.ndarray,
+        base: SimulationResult,
+        start: np.ndarray,
+    ):
         self.evaluator, self.settings = evaluator, settings
         self.lower, self.upper = lower, upper
         self.steps = settings.fd_step * (upper - lower)
@@ -135,8 +144,9 @@ class _Problem:
         self._last = (x0.tobytes(), base, start)
         self.rejected = np.full(start.size, 10.0 * max(np.sqrt(np.mean(start**2)), 1e-9))
 
-    def solve(self, x: np.ndarray, warm: SimulationResult) -> tuple[SimulationResult | None,
-                                                                    Evaluation | None]:
+    def solve(
+        self, x: np.ndarray, warm: SimulationResult
+    ) -> tuple[SimulationResult | None, Evaluation | None]:
         """Warm-started equilibrium of genes ``x`` and its checks (None, check) when rejected
         before a simulation, (None, None) when the genes build no design."""
         ev = self.evaluator
@@ -172,7 +182,7 @@ class _Problem:
 
     def _column(self, x, j: int, base: SimulationResult, r0: np.ndarray) -> np.ndarray:
         forward = x[j] + self.steps[j] <= self.upper[j]
-        for sign in ((1.0, -1.0) if forward else (-1.0,)):
+        for sign in (1.0, -1.0) if forward else (-1.0,):
             h = sign * self.steps[j]
             xh = x.copy()
             xh[j] += h
@@ -183,8 +193,9 @@ class _Problem:
         return np.zeros_like(r0)
 
 
-def refine(evaluator: FitnessEvaluator, genes, lower, upper,
-           settings: RefineSettings | None = None) -> RefineOutcome:
+def refine(
+    evaluator: FitnessEvaluator, genes, lower, upper, settings: RefineSettings | None = None
+) -> RefineOutcome:
     """Refine ``genes`` by least squares on the shape residual (module docstring).
 
     ``evaluator`` supplies the target, rod count and fitness settings, and re-evaluates the
@@ -199,26 +210,53 @@ def refine(evaluator: FitnessEvaluator, genes, lower, upper,
     r0 = shape_residual(base, evaluator.target, settings.samples_per_rod)
     cost_start = 0.5 * float(np.sum(r0**2))
     if start.reason != OK:
-        return RefineOutcome(x0, start.fitness, x0, start.fitness, False, x0, start.fitness,
-                             start.reason, cost_start, cost_start, 0, 1,
-                             "start design is not valid")
+        return RefineOutcome(
+            x0,
+            start.fitness,
+            x0,
+            start.fitness,
+            False,
+            x0,
+            start.fitness,
+            start.reason,
+            cost_start,
+            cost_start,
+            0,
+            1,
+            "start design is not valid",
+        )
     problem = _Problem(evaluator, lower, upper, settings, x0, base, r0)
-    solution = least_squares(problem.residual, x0, jac=problem.jacobian, bounds=(lower, upper),
-                             method="trf", x_scale=upper - lower, loss=settings.loss,
-                             f_scale=settings.loss_scale * max(np.sqrt(np.mean(r0**2)), 1e-12),
-                             ftol=settings.tolerance, xtol=settings.tolerance,
-                             gtol=settings.tolerance, max_nfev=settings.max_evaluations)
+    solution = least_squares(
+        problem.residual,
+        x0,
+        jac=problem.jacobian,
+        bounds=(lower, upper),
+        method="trf",
+        x_scale=upper - lower,
+        loss=settings.loss,
+        f_scale=settings.loss_scale * max(np.sqrt(np.mean(r0**2)), 1e-12),
+        ftol=settings.tolerance,
+        xtol=settings.tolerance,
+        gtol=settings.tolerance,
+        max_nfev=settings.max_evaluations,
+    )
     candidates = [solution.x] + ([problem.best[1]] if problem.best[1] is not None else [])
     before = evaluator.n_simulations
     fitness, reasons, _ = evaluator.evaluate(np.array(candidates))
     k = int(np.argmin(fitness))
     accepted = bool(reasons[k] == OK and fitness[k] <= start.fitness)
     return RefineOutcome(
-        start_genes=x0, start_fitness=start.fitness,
+        start_genes=x0,
+        start_fitness=start.fitness,
         genes=candidates[k].copy() if accepted else x0,
-        fitness=float(fitness[k]) if accepted else start.fitness, accepted=accepted,
-        candidate_genes=candidates[k].copy(), candidate_fitness=float(fitness[k]),
-        candidate_reason=reasons[k], cost_start=cost_start,
-        cost_end=0.5 * float(np.sum(solution.fun**2)), iterations=int(solution.njev or 0),
+        fitness=float(fitness[k]) if accepted else start.fitness,
+        accepted=accepted,
+        candidate_genes=candidates[k].copy(),
+        candidate_fitness=float(fitness[k]),
+        candidate_reason=reasons[k],
+        cost_start=cost_start,
+        cost_end=0.5 * float(np.sum(solution.fun**2)),
+        iterations=int(solution.njev or 0),
         n_simulations=1 + problem.n_simulations + evaluator.n_simulations - before,
-        message=str(solution.message))
+        message=str(solution.message),
+    )

@@ -29,6 +29,7 @@ from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.design import Design
 from gridshell.design.genes import check_rods_per_direction, gene_names, half_count
 from gridshell.design.initial_guess import initial_genes
+from gridshell.io.datasets import simulation_dataset, to_json, write_dataset
 from gridshell.optimize.cmaes import CMAES, CMAESSettings
 from gridshell.optimize.evaluation import FitnessEvaluator, FitnessSettings
 from gridshell.optimize.ga import GASettings, GeneticAlgorithm
@@ -43,7 +44,6 @@ from gridshell.optimize.history import (
 )
 from gridshell.optimize.refine import RefineOutcome, RefineSettings
 from gridshell.optimize.refine import refine as refine_design
-from gridshell.io.datasets import simulation_dataset, to_json, write_dataset
 from gridshell.simulation.simulate import simulate
 
 OPTIMIZERS = {"ga": GeneticAlgorithm, "cmaes": CMAES}
@@ -98,18 +98,28 @@ class DesignOutcome:
 def gene_bounds(names, constraints: ConstraintSettings) -> tuple[np.ndarray, np.ndarray]:
     """Box bounds per gene: ``radius_bounds`` (m) for ``R_*``, ``angle_bounds`` (rad) for
     ``theta_*``."""
-    pairs = [constraints.radius_bounds if name.startswith("R_") else constraints.angle_bounds
-             for name in names]
-    return np.array([p[0] for p in pairs], dtype=float), np.array([p[1] for p in pairs],
-                                                                 dtype=float)
+    pairs = [
+        constraints.radius_bounds if name.startswith("R_") else constraints.angle_bounds
+        for name in names
+    ]
+    return np.array([p[0] for p in pairs], dtype=float), np.array(
+        [p[1] for p in pairs], dtype=float
+    )
 
 
-def run_config(target, n: int, optimizer: str, seed: int, settings, fitness: FitnessSettings
-               ) -> dict:
+def run_config(
+    target, n: int, optimizer: str, seed: int, settings, fitness: FitnessSettings
+) -> dict:
     """Everything that determines the search, as compared on resume."""
     return {
-        "target": {"name": target.name, "kind": target.kind, "params": target.params,
-                   "formula": target.formula, "a": target.a, "b": target.b},
+        "target": {
+            "name": target.name,
+            "kind": target.kind,
+            "params": target.params,
+            "formula": target.formula,
+            "a": target.a,
+            "b": target.b,
+        },
         "rods": 2 * n,
         "optimizer": optimizer,
         "seed": seed,
@@ -120,14 +130,22 @@ def run_config(target, n: int, optimizer: str, seed: int, settings, fitness: Fit
 
 def config_differences(stored: str, current: str) -> list[str]:
     """Dotted keys whose values differ between two configuration JSON texts."""
+
     def flat(value, prefix=""):
         if isinstance(value, dict):
-            return {k: v for key, item in value.items()
-                    for k, v in flat(item, f"{prefix}{key}.").items()}
+            return {
+                k: v
+                for key, item in value.items()
+                for k, v in flat(item, f"{prefix}{key}.").items()
+            }
         return {prefix.rstrip("."): value}
+
     a, b = flat(json.loads(stored)), flat(json.loads(current))
-    return [f"{key}: stored {a.get(key, '(absent)')!r}, now {b.get(key, '(absent)')!r}"
-            for key in sorted(set(a) | set(b)) if a.get(key) != b.get(key)]
+    return [
+        f"{key}: stored {a.get(key, '(absent)')!r}, now {b.get(key, '(absent)')!r}"
+        for key in sorted(set(a) | set(b))
+        if a.get(key) != b.get(key)
+    ]
 
 
 #: CMA-ES step for gridshell genes with 10 rods, in scaled units: the radius bounds are wide
@@ -170,20 +188,25 @@ def _resume(out, overwrite: bool, config: str) -> tuple[list[GenerationRecord], 
     try:
         stored, records, state = read_history(out)
     except (OSError, ValueError) as exc:
-        raise ValueError(f"{out} exists and is not a readable design history ({exc}); "
-                         "pass overwrite=True (--overwrite) to replace it") from None
+        raise ValueError(
+            f"{out} exists and is not a readable design history ({exc}); "
+            "pass overwrite=True (--overwrite) to replace it"
+        ) from None
     diffs = config_differences(stored, config)
     if diffs:
-        raise ValueError(f"{out} holds a run with other settings ({'; '.join(diffs)}); pass "
-                         "overwrite=True (--overwrite) to start afresh")
+        raise ValueError(
+            f"{out} holds a run with other settings ({'; '.join(diffs)}); pass "
+            "overwrite=True (--overwrite) to start afresh"
+        )
     return records, state
 
 
 class _Session:
     """One session of a run: the optimiser, the evaluator, the history and the clocks."""
 
-    def __init__(self, opt, evaluator: FitnessEvaluator, history: History, out, progress,
-                 graded: bool):
+    def __init__(
+        self, opt, evaluator: FitnessEvaluator, history: History, out, progress, graded: bool
+    ):
         self.opt, self.evaluator, self.history = opt, evaluator, history
         self.out, self.progress, self.graded = out, progress, graded
         last = history.records[-1] if history.records else None
@@ -207,15 +230,23 @@ class _Session:
         x = self.opt.ask()
         fitness, reasons, _ = self.evaluator.evaluate(x)
         self.opt.tell(self.evaluator.graded_fitness(x) if self.graded else fitness)
-        self.history.append(GenerationRecord(x.copy(), fitness, tuple(reasons),
-                                             self.n_simulations, self.elapsed))
+        self.history.append(
+            GenerationRecord(x.copy(), fitness, tuple(reasons), self.n_simulations, self.elapsed)
+        )
         if self.out is not None:
             self.history.write(self.out, self.state())
         if self.progress is not None:
             best, _ = self.history.best()
-            self.progress(GenerationReport(self.history.generations - 1, len(fitness),
-                                           int(np.isfinite(fitness).sum()), best,
-                                           self.n_simulations, self.elapsed))
+            self.progress(
+                GenerationReport(
+                    self.history.generations - 1,
+                    len(fitness),
+                    int(np.isfinite(fitness).sum()),
+                    best,
+                    self.n_simulations,
+                    self.elapsed,
+                )
+            )
 
 
 def _restore(optimizer: str, state: bytes, evaluator: FitnessEvaluator):
@@ -235,14 +266,21 @@ def _final_design(session: _Session, lower, upper, refine_settings: RefineSettin
     return outcome.genes, outcome
 
 
-def run_design(target, n: int, optimizer: str = "ga", seed: int = 0, workers: int = 1,
-               out: Path | str | None = None, refine: bool = False,
-               ga_settings: GASettings | None = None,
-               cmaes_settings: CMAESSettings | None = None,
-               fitness_settings: FitnessSettings | None = None,
-               progress: Callable[[GenerationReport], None] | None = None,
-               overwrite: bool = False,
-               refine_settings: RefineSettings | None = None) -> DesignOutcome:
+def run_design(
+    target,
+    n: int,
+    optimizer: str = "ga",
+    seed: int = 0,
+    workers: int = 1,
+    out: Path | str | None = None,
+    refine: bool = False,
+    ga_settings: GASettings | None = None,
+    cmaes_settings: CMAESSettings | None = None,
+    fitness_settings: FitnessSettings | None = None,
+    progress: Callable[[GenerationReport], None] | None = None,
+    overwrite: bool = False,
+    refine_settings: RefineSettings | None = None,
+) -> DesignOutcome:
     """Inverse design of ``target`` with ``n`` rods per direction (module docstring).
 
     ``optimizer``: ``"ga"`` (``ga_settings``, default :meth:`GASettings.default`) or
@@ -259,33 +297,54 @@ def run_design(target, n: int, optimizer: str = "ga", seed: int = 0, workers: in
     names = gene_names(n, target.symmetric)
     lower, upper = gene_bounds(names, fitness_settings.constraints)
     config = to_json(run_config(target, n, optimizer, seed, settings, fitness_settings))
-    attrs = {"target_name": target.name, "target_kind": target.kind, "rods": np.int64(2 * n),
-             "optimizer": optimizer, "seed": np.int64(seed)}
+    attrs = {
+        "target_name": target.name,
+        "target_kind": target.kind,
+        "rods": np.int64(2 * n),
+        "optimizer": optimizer,
+        "seed": np.int64(seed),
+    }
     records, state = _resume(out, overwrite, config)
     with FitnessEvaluator(target, n, fitness_settings, workers) as evaluator:
         if state is None:
-            start = np.clip(initial_genes(target, n, fitness_settings.final_angle_reading),
-                            lower, upper)
+            start = np.clip(
+                initial_genes(target, n, fitness_settings.final_angle_reading), lower, upper
+            )
             opt = OPTIMIZERS[optimizer](lower, upper, settings, seed, start)
         else:
             opt = _restore(optimizer, state, evaluator)
-        graded = optimizer == "cmaes" if fitness_settings.graded is None \
-            else fitness_settings.graded
-        session = _Session(opt, evaluator, History(names, target.kind, config, attrs, records),
-                           out, progress, graded)
+        graded = (
+            optimizer == "cmaes" if fitness_settings.graded is None else fitness_settings.graded
+        )
+        session = _Session(
+            opt,
+            evaluator,
+            History(names, target.kind, config, attrs, records),
+            out,
+            progress,
+            graded,
+        )
         while not opt.stopped:
             session.generation()
         search_sims = session.n_simulations
         genes, refinement = _final_design(
-            session, lower, upper, (refine_settings or RefineSettings()) if refine else None)
-        fitness, reasons, _ = evaluator.evaluate(genes[None, :])   # cached: no simulation
-    return _finish(session, genes, float(fitness[0]), reasons[0], refinement, search_sims,
-                   len(records))
+            session, lower, upper, (refine_settings or RefineSettings()) if refine else None
+        )
+        fitness, reasons, _ = evaluator.evaluate(genes[None, :])  # cached: no simulation
+    return _finish(
+        session, genes, float(fitness[0]), reasons[0], refinement, search_sims, len(records)
+    )
 
 
-def _finish(session: _Session, genes, fitness: float, reason: str,
-            refinement: RefineOutcome | None, search_sims: int,
-            resumed: int) -> DesignOutcome:
+def _finish(
+    session: _Session,
+    genes,
+    fitness: float,
+    reason: str,
+    refinement: RefineOutcome | None,
+    search_sims: int,
+    resumed: int,
+) -> DesignOutcome:
     """Re-simulate the final design, write the final history and best dataset, summarise."""
     ev = session.evaluator
     design = Design(ev.target, ev.n, genes, ev.settings.final_angle_reading)
@@ -294,29 +353,51 @@ def _finish(session: _Session, genes, fitness: float, reason: str,
     best_f, best_g = session.history.best()
     out = session.out
     if out is not None:
-        final = final_variables(session.history.gene_names, ev.target.kind, genes, fitness,
-                                reason, best_g, best_f, total, refinement)
+        final = final_variables(
+            session.history.gene_names,
+            ev.target.kind,
+            genes,
+            fitness,
+            reason,
+            best_g,
+            best_f,
+            total,
+            refinement,
+        )
         session.history.write(out, session.state(), final)
         ds = simulation_dataset(result, design, ev.settings.simulation)
-        ds.attrs |= {"design_history": Path(out).name, "final_reason": reason,
-                     "optimizer": session.history.attrs["optimizer"]}
+        ds.attrs |= {
+            "design_history": Path(out).name,
+            "final_reason": reason,
+            "optimizer": session.history.attrs["optimizer"],
+        }
         write_dataset(ds, best_path(out))
     return DesignOutcome(
-        gene_names=list(session.history.gene_names), genes=np.array(genes), fitness=fitness,
-        reason=reason, optimizer_genes=best_g, optimizer_fitness=best_f,
+        gene_names=list(session.history.gene_names),
+        genes=np.array(genes),
+        fitness=fitness,
+        reason=reason,
+        optimizer_genes=best_g,
+        optimizer_fitness=best_f,
         stop_reason=str(session.opt.stop_reason),
-        generations=session.history.generations, n_simulations=total,
-        optimizer_simulations=search_sims, wall_time=session.elapsed,
-        resumed_generations=resumed, refinement=refinement,
+        generations=session.history.generations,
+        n_simulations=total,
+        optimizer_simulations=search_sims,
+        wall_time=session.elapsed,
+        resumed_generations=resumed,
+        refinement=refinement,
         history_path=Path(out) if out is not None else None,
-        best_path=best_path(out) if out is not None else None)
+        best_path=best_path(out) if out is not None else None,
+    )
 
 
 def progress_line(report: GenerationReport) -> str:
     """One line per generation: index, best fitness so far, simulations, elapsed time."""
-    return (f"generation {report.generation:4d}  best fitness {report.best_fitness:10.5g}  "
-            f"feasible {report.n_feasible:4d}/{report.population_size:<4d}  "
-            f"simulations {report.n_simulations:6d}  elapsed {report.elapsed:8.1f} s")
+    return (
+        f"generation {report.generation:4d}  best fitness {report.best_fitness:10.5g}  "
+        f"feasible {report.n_feasible:4d}/{report.population_size:<4d}  "
+        f"simulations {report.n_simulations:6d}  elapsed {report.elapsed:8.1f} s"
+    )
 
 
 def design_summary(outcome) -> list[str]:
@@ -330,10 +411,13 @@ def design_summary(outcome) -> list[str]:
     ]
     if refined is not None:
         verdict = "accepted" if refined.accepted else f"rejected ({refined.candidate_reason})"
-        lines.append(f"refinement: {refined.candidate_fitness:.5g}, {verdict}, "
-                     f"{refined.n_simulations} simulations")
+        lines.append(
+            f"refinement: {refined.candidate_fitness:.5g}, {verdict}, "
+            f"{refined.n_simulations} simulations"
+        )
     lines += [
-        "genes: " + ", ".join(f"{k}={v:.6g}" for k, v in zip(outcome.gene_names, outcome.genes)),
+        "genes: "
+        + ", ".join(f"{k}={v:.6g}" for k, v in zip(outcome.gene_names, outcome.genes, strict=True)),
         f"simulations: {outcome.n_simulations} (search {outcome.optimizer_simulations}); "
         f"wall time {outcome.wall_time:.1f} s",
         f"wrote {outcome.history_path} and {outcome.best_path}",

@@ -24,13 +24,13 @@ from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.design import Design, paper_design
 from gridshell.design.genes import rods_per_direction
 from gridshell.design.initial_guess import initial_genes
+from gridshell.io.datasets import simulation_dataset, to_json
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings, check_design, check_result
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import best_path
 from gridshell.optimize.refine import RefineSettings
 from gridshell.optimize.run import OPTIMIZERS, DesignOutcome, run_design
-from gridshell.io.datasets import simulation_dataset, to_json
 from gridshell.simulation.simulate import SimulationSettings, simulate
 from gridshell.surfaces.targets import PAPER_TARGETS, Target, paper_target, target_from_config
 
@@ -100,22 +100,27 @@ def selected_targets(config: Mapping) -> list[str]:
 
 def runs(config: Mapping) -> list[Run]:
     """Every inverse-design run of the study, in config order."""
-    return [Run(name, rods, opt, seed)
-            for name in selected_targets(config)
-            for rods in config["targets"][name]["rods"]
-            for opt in optimizers(config, name)
-            for seed in config["seeds"]]
+    return [
+        Run(name, rods, opt, seed)
+        for name in selected_targets(config)
+        for rods in config["targets"][name]["rods"]
+        for opt in optimizers(config, name)
+        for seed in config["seeds"]
+    ]
 
 
 def fitness_settings(search_config: Mapping) -> FitnessSettings:
     """Fitness checks and search-fidelity simulation from ``search.fitness``."""
     f = search_config["fitness"]
     return FitnessSettings(
-        strain_limit=f["strain_limit"], require_stable=f["require_stable"],
+        strain_limit=f["strain_limit"],
+        require_stable=f["require_stable"],
         constraints=ConstraintSettings(radius_bounds=tuple(f["radius_bounds"])),
         simulation=SimulationSettings(nodes_per_cell=f["nodes_per_cell"]),
-        final_angle_reading=f["final_angle_reading"], graded=f["graded"],
-        shape_penalty_weight=f["shape_penalty_weight"])
+        final_angle_reading=f["final_angle_reading"],
+        graded=f["graded"],
+        shape_penalty_weight=f["shape_penalty_weight"],
+    )
 
 
 def ga_settings(search_config: Mapping) -> GASettings:
@@ -133,14 +138,18 @@ def refine_settings(search_config: Mapping) -> RefineSettings:
 def reference_settings(config: Mapping) -> SimulationSettings:
     """Settings of the forward re-simulation of the final designs (``config["reference"]``)."""
     r = config["reference"]
-    return SimulationSettings(solver=r["solver"], nodes_per_cell=r["nodes_per_cell"],
-                              snapshots=tuple(float(s) for s in r["snapshots"]),
-                              smallest_eigenvalue=r["eigenvalue"])
+    return SimulationSettings(
+        solver=r["solver"],
+        nodes_per_cell=r["nodes_per_cell"],
+        snapshots=tuple(float(s) for s in r["snapshots"]),
+        smallest_eigenvalue=r["eigenvalue"],
+    )
 
 
-def _checked(key: str, build):
+def _checked(key: str, build, *args):
+    """``build(*args)``, with a failure re-raised as a ConfigError naming ``key``."""
     try:
-        return build()
+        return build(*args)
     except (ValueError, TypeError, KeyError) as exc:
         raise ConfigError(f"config key {key}: {exc}") from None
 
@@ -151,40 +160,56 @@ def check_config(config: Mapping) -> None:
         raise ConfigError("config key targets: at least one target is needed")
     unknown = [name for name in selected_targets(config) if name not in config["targets"]]
     if unknown:
-        raise ConfigError(f"config key run_targets: unknown targets {unknown} "
-                          f"(defined: {', '.join(config['targets'])})")
+        raise ConfigError(
+            f"config key run_targets: unknown targets {unknown} "
+            f"(defined: {', '.join(config['targets'])})"
+        )
     for name, spec in config["targets"].items():
         key = f"targets.{name}"
-        _checked(f"{key}.surface", lambda: target(config, name))
+        _checked(f"{key}.surface", target, config, name)
         for i, rods in enumerate(spec["rods"]):
-            _checked(f"{key}.rods[{i}]", lambda: rods_per_direction(rods))
+            _checked(f"{key}.rods[{i}]", rods_per_direction, rods)
         for opt in optimizers(config, name):
             if opt not in OPTIMIZERS:
-                raise ConfigError(f"config key {key}.optimizers: unknown optimizer {opt!r} "
-                                  f"(valid: {', '.join(OPTIMIZERS)})")
+                raise ConfigError(
+                    f"config key {key}.optimizers: unknown optimizer {opt!r} "
+                    f"(valid: {', '.join(OPTIMIZERS)})"
+                )
         for i, entry in enumerate(spec.get("search_by_rods", [])):
             stray = sorted(set(entry["rods"]) - set(spec["rods"]))
             if stray:
-                raise ConfigError(f"config key {key}.search_by_rods[{i}].rods: {stray} are not "
-                                  f"among the target's rods {spec['rods']}")
+                raise ConfigError(
+                    f"config key {key}.search_by_rods[{i}].rods: {stray} are not "
+                    f"among the target's rods {spec['rods']}"
+                )
         for rods in spec["rods"]:
             s = search(config, name, rods)
-            where = (f"{key}.search_by_rods" if "search_by_rods" in spec else
-                     f"{key}.search" if "search" in spec else "search")
+            where = (
+                f"{key}.search_by_rods"
+                if "search_by_rods" in spec
+                else f"{key}.search"
+                if "search" in spec
+                else "search"
+            )
             where = f"{where} ({rods} rods)"
-            _checked(f"{where}.fitness", lambda: fitness_settings(s))
-            _checked(f"{where}.ga", lambda: ga_settings(s))
-            _checked(f"{where}.cmaes", lambda: cmaes_settings(s))
-            _checked(f"{where}.refinement", lambda: refine_settings(s))
-    _checked("reference", lambda: reference_settings(config))
+            _checked(f"{where}.fitness", fitness_settings, s)
+            _checked(f"{where}.ga", ga_settings, s)
+            _checked(f"{where}.cmaes", cmaes_settings, s)
+            _checked(f"{where}.refinement", refine_settings, s)
+    _checked("reference", reference_settings, config)
 
 
 def run_params(config: Mapping, run: Run) -> str:
     """Canonical JSON of everything that determines ``run`` (a Snakemake param: a change
     re-runs only this run's chain)."""
-    return to_json({"surface": config["targets"][run.target]["surface"],
-                    "search": {k: v for k, v in search(config, run.target, run.rods).items()
-                               if k != "threads"}})
+    return to_json(
+        {
+            "surface": config["targets"][run.target]["surface"],
+            "search": {
+                k: v for k, v in search(config, run.target, run.rods).items() if k != "threads"
+            },
+        }
+    )
 
 
 def partial_history(folder, run: Run, params: str) -> Path:
@@ -194,18 +219,28 @@ def partial_history(folder, run: Run, params: str) -> Path:
     return Path(folder) / f"{run.stem}-{digest}.nc"
 
 
-def design_run(config: Mapping, run: Run, history_out, partial_dir, workers: int,
-               progress=None) -> DesignOutcome:
+def design_run(
+    config: Mapping, run: Run, history_out, partial_dir, workers: int, progress=None
+) -> DesignOutcome:
     """Inverse design of ``run``: resumes its partial history if one exists, then moves the
     history and the final design's dataset to ``history_out`` and its ``best_path``."""
     s = search(config, run.target, run.rods)
     work = partial_history(partial_dir, run, run_params(config, run))
     work.parent.mkdir(parents=True, exist_ok=True)
-    outcome = run_design(target(config, run.target), run.n, run.optimizer, seed=run.seed,
-                         workers=workers, out=work, refine=s["refine"],
-                         ga_settings=ga_settings(s), cmaes_settings=cmaes_settings(s),
-                         fitness_settings=fitness_settings(s), progress=progress,
-                         refine_settings=refine_settings(s))
+    outcome = run_design(
+        target(config, run.target),
+        run.n,
+        run.optimizer,
+        seed=run.seed,
+        workers=workers,
+        out=work,
+        refine=s["refine"],
+        ga_settings=ga_settings(s),
+        cmaes_settings=cmaes_settings(s),
+        fitness_settings=fitness_settings(s),
+        progress=progress,
+        refine_settings=refine_settings(s),
+    )
     os.replace(best_path(work), best_path(history_out))
     os.replace(work, history_out)
     return outcome
@@ -216,8 +251,9 @@ def initial_dataset(config: Mapping, name: str, rods: int) -> xr.Dataset:
     ``name`` with ``rods`` rods, at search fidelity."""
     t, fitness = target(config, name), fitness_settings(search(config, name, rods))
     n = rods_per_direction(rods)
-    design = Design(t, n, initial_genes(t, n, fitness.final_angle_reading),
-                    fitness.final_angle_reading)
+    design = Design(
+        t, n, initial_genes(t, n, fitness.final_angle_reading), fitness.final_angle_reading
+    )
     ds = simulation_dataset(simulate(design, fitness.simulation), design, fitness.simulation)
     ds.attrs["role"] = "initial guess (eqs. 19-20)"
     return ds
@@ -244,23 +280,33 @@ def reference_dataset(config: Mapping, run: Run, history: xr.Dataset) -> xr.Data
     """Re-simulation of the final design of ``history`` at reference fidelity
     (``config["reference"]``), with the run's identity in the attributes."""
     fitness = fitness_settings(search(config, run.target, run.rods))
-    design = Design(target(config, run.target), run.n, history.final_genes.values,
-                    fitness.final_angle_reading)
+    design = Design(
+        target(config, run.target), run.n, history.final_genes.values, fitness.final_angle_reading
+    )
     ds = _checked_simulation(design, config, run.target)
-    ds.attrs |= {"role": "final design at reference fidelity", "optimizer": run.optimizer,
-                 "seed": np.int64(run.seed), "search_fitness": float(history.final_fitness),
-                 "search_settings": run_params(config, run)}
+    ds.attrs |= {
+        "role": "final design at reference fidelity",
+        "optimizer": run.optimizer,
+        "seed": np.int64(run.seed),
+        "search_fitness": float(history.final_fitness),
+        "search_settings": run_params(config, run),
+    }
     return ds
 
 
 def table2_targets(config: Mapping) -> list[str]:
     """Selected targets that are paper targets with the paper's parameters and a 10-rod run:
     the paper's own Table 2 design is re-simulated beside ours."""
+
     def is_paper(name: str) -> bool:
         t = target(config, name)
         return t.kind in PAPER_TARGETS and t.params == paper_target(t.kind).params
-    return [name for name in selected_targets(config)
-            if 10 in config["targets"][name]["rods"] and is_paper(name)]
+
+    return [
+        name
+        for name in selected_targets(config)
+        if 10 in config["targets"][name]["rods"] and is_paper(name)
+    ]
 
 
 def table2_dataset(config: Mapping, name: str) -> xr.Dataset:
@@ -271,15 +317,16 @@ def table2_dataset(config: Mapping, name: str) -> xr.Dataset:
     design = paper_design(target(config, name).kind, fitness.final_angle_reading)
     ds = _checked_simulation(design, config, name)
     at_search = simulate(design, fitness.simulation)
-    ds.attrs |= {"role": "paper's Table 2 design at reference fidelity",
-                 "search_fitness": float(at_search.error.fitness),
-                 "search_fitness_check": _verdict(design, at_search, fitness)}
+    ds.attrs |= {
+        "role": "paper's Table 2 design at reference fidelity",
+        "search_fitness": float(at_search.error.fitness),
+        "search_fitness_check": _verdict(design, at_search, fitness),
+    }
     return ds
 
 
 @contextlib.contextmanager
 def logged(path):
     """Send stdout and stderr (Python level) to the file ``path`` inside the block."""
-    with open(path, "w") as log, contextlib.redirect_stdout(log), \
-            contextlib.redirect_stderr(log):
+    with open(path, "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
         yield log

@@ -18,11 +18,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import xarray as xr
 
-from gridshell.surfaces.targets import Target, target_from_config  # noqa: E402
+from gridshell.surfaces.targets import Target, target_from_config
 
 DPI = 200
 TARGET_COLOR = "tab:orange"
@@ -108,23 +108,41 @@ def fitness_history(history: xr.Dataset, outs, initial: xr.Dataset | None = None
     each generation, the initial guess's fitness and the final design's."""
     fig, ax = plt.subplots(figsize=(5, 3.5))
     gen = history.generation.values
-    per_gen = np.where(np.isfinite(history.fitness.values), history.fitness.values,
-                       np.nan)
+    per_gen = np.where(np.isfinite(history.fitness.values), history.fitness.values, np.nan)
     has = np.isfinite(per_gen).any(axis=1)
-    ax.plot(gen[has], np.nanmin(per_gen[has], axis=1), ".", color="0.6",
-            label="best of generation")
+    ax.plot(gen[has], np.nanmin(per_gen[has], axis=1), ".", color="0.6", label="best of generation")
     best = history.best_fitness_so_far.values
-    ax.step(gen, np.where(np.isfinite(best), best, np.nan), where="post", color=ROD_COLOR,
-            label="best so far")
+    ax.step(
+        gen,
+        np.where(np.isfinite(best), best, np.nan),
+        where="post",
+        color=ROD_COLOR,
+        label="best so far",
+    )
     if initial is not None and "fitness" in initial:
-        ax.plot(0, float(initial.fitness), "s", color="k",
-                label=f"initial guess {float(initial.fitness):.3g}")
+        ax.plot(
+            0,
+            float(initial.fitness),
+            "s",
+            color="k",
+            label=f"initial guess {float(initial.fitness):.3g}",
+        )
     if "final_fitness" in history and np.isfinite(float(history.final_fitness)):
-        ax.plot(gen[-1], float(history.final_fitness), "*", ms=10, color="tab:red",
-                label=f"final {float(history.final_fitness):.3g} ({len(gen)} generations)")
-    ax.set(xlabel="generation", ylabel=f"fitness ({history.fitness.attrs['units']})",
-           yscale="log", title=f"{history.attrs['target_name']}, {int(history.attrs['rods'])}"
-           f" rods, {history.attrs['optimizer']}")
+        ax.plot(
+            gen[-1],
+            float(history.final_fitness),
+            "*",
+            ms=10,
+            color="tab:red",
+            label=f"final {float(history.final_fitness):.3g} ({len(gen)} generations)",
+        )
+    ax.set(
+        xlabel="generation",
+        ylabel=f"fitness ({history.fitness.attrs['units']})",
+        yscale="log",
+        title=f"{history.attrs['target_name']}, {int(history.attrs['rods'])}"
+        f" rods, {history.attrs['optimizer']}",
+    )
     ax.legend(fontsize=7)
     return save_figure(fig, outs)
 
@@ -144,8 +162,17 @@ def _draw_footprint(ax, ds: xr.Dataset, arrows: bool = True) -> None:
     ax.plot(final[:, 0], final[:, 1], "o", color=TARGET_COLOR, ms=3)
     if arrows:
         d = final - ends
-        ax.quiver(ends[:, 0], ends[:, 1], d[:, 0], d[:, 1], angles="xy", scale_units="xy",
-                  scale=1.0, width=0.003, color="0.3")
+        ax.quiver(
+            ends[:, 0],
+            ends[:, 1],
+            d[:, 0],
+            d[:, 1],
+            angles="xy",
+            scale_units="xy",
+            scale=1.0,
+            width=0.003,
+            color="0.3",
+        )
     ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal")
 
 
@@ -164,8 +191,10 @@ def shell(ds: xr.Dataset, outs) -> list[Path]:
     fig = plt.figure(figsize=(6, 4.5))
     ax = fig.add_subplot(projection="3d")
     _draw_shell(ax, ds, ds.positions.values, dataset_target(ds))
-    ax.set_title(f"{_title(ds)}: fitness {float(ds.fitness):.3g}, mean distance "
-                 f"{1e3 * float(ds.mean_distance):.1f} mm")
+    ax.set_title(
+        f"{_title(ds)}: fitness {float(ds.fitness):.3g}, mean distance "
+        f"{1e3 * float(ds.mean_distance):.1f} mm"
+    )
     return save_figure(fig, outs)
 
 
@@ -187,7 +216,7 @@ def profiles(ds: xr.Dataset, outs) -> list[Path]:
     planes = [0] if target.symmetric else [0, 1]
     fig, axes = plt.subplots(1, len(planes), figsize=(5 * len(planes), 3), squeeze=False)
     pos = ds.positions.values
-    for ax, axis in zip(axes[0], planes):
+    for ax, axis in zip(axes[0], planes, strict=True):
         name, other = "xy"[axis], "xy"[1 - axis]
         half = target.a if axis == 0 else target.b
         s = np.linspace(-half, half, 201)
@@ -195,10 +224,21 @@ def profiles(ds: xr.Dataset, outs) -> list[Path]:
         ax.plot(s, target.height(*xy), color=TARGET_COLOR, lw=2, label="target")
         nodes = central_rod(ds, axis)
         if nodes is not None:
-            ax.plot(pos[nodes, axis], pos[nodes, 2], "o-", color=ROD_COLOR, ms=3, lw=0.8,
-                    label="simulated rod")
-        ax.set(xlabel=f"{name} (m)", ylabel="z (m)", aspect="equal",
-               title=f"{_title(ds)}: plane {other} = 0")
+            ax.plot(
+                pos[nodes, axis],
+                pos[nodes, 2],
+                "o-",
+                color=ROD_COLOR,
+                ms=3,
+                lw=0.8,
+                label="simulated rod",
+            )
+        ax.set(
+            xlabel=f"{name} (m)",
+            ylabel="z (m)",
+            aspect="equal",
+            title=f"{_title(ds)}: plane {other} = 0",
+        )
         ax.legend(fontsize=7)
     return save_figure(fig, outs)
 
@@ -211,10 +251,11 @@ def snapshots(ds: xr.Dataset, outs) -> list[Path]:
         stages = list(ds.snapshot_positions.values)
         unit = ds.snapshot_parameter.attrs["units"]
         name = "lambda" if unit == "1" else "t"
-        label = [f"{name} = {v:g}" + ("" if unit == "1" else " s")
-                 for v in ds.snapshot_parameter.values]
+        label = [
+            f"{name} = {v:g}" + ("" if unit == "1" else " s") for v in ds.snapshot_parameter.values
+        ]
     fig = plt.figure(figsize=(3.2 * len(stages), 3.2))
-    for i, (p, text) in enumerate(zip(stages, label)):
+    for i, (p, text) in enumerate(zip(stages, label, strict=True)):
         ax = fig.add_subplot(1, len(stages), i + 1, projection="3d")
         _draw_shell(ax, ds, p, None)
         ax.set_title(text, fontsize=9)
@@ -244,8 +285,9 @@ def rod_study(datasets: Sequence[xr.Dataset], outs, reported: dict | None = None
     return save_figure(fig, outs)
 
 
-def optimizer_comparison(histories: Sequence[xr.Dataset], outs,
-                         wall_time: bool = False) -> list[Path]:
+def optimizer_comparison(
+    histories: Sequence[xr.Dataset], outs, wall_time: bool = False
+) -> list[Path]:
     """Best fitness so far against forward simulations (and, with ``wall_time``, a second row
     against elapsed seconds), one column per target and rod count, one line per history
     (labelled by its ``label`` attribute, else optimizer and seed). A star marks the final
@@ -255,26 +297,34 @@ def optimizer_comparison(histories: Sequence[xr.Dataset], outs,
         groups.setdefault((h.attrs["target_name"], int(h.attrs["rods"])), []).append(h)
     keys = sorted(groups)
     axes_x = [("n_simulations", "forward simulations")] + (
-        [("wall_time", "wall time [s]")] if wall_time else [])
+        [("wall_time", "wall time [s]")] if wall_time else []
+    )
     cols = len(keys) if wall_time else min(len(keys), 3)
     rows = len(axes_x) if wall_time else -(-len(keys) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
-    panels = ([(axes[r, c], key, axes_x[r]) for r in range(rows) for c, key in enumerate(keys)]
-              if wall_time else [(ax, key, axes_x[0]) for ax, key in zip(axes.flat, keys)])
+    panels = (
+        [(axes[r, c], key, axes_x[r]) for r in range(rows) for c, key in enumerate(keys)]
+        if wall_time
+        else [(ax, key, axes_x[0]) for ax, key in zip(axes.flat, keys, strict=False)]
+    )
     for ax, key, (variable, xlabel) in panels:
         for h in groups[key]:
             best = h.best_fitness_so_far.values
             label = h.attrs.get("label", f"{h.attrs['optimizer']} seed {int(h.attrs['seed'])}")
             x = h[variable].values
-            line = ax.step(x, np.where(np.isfinite(best), best, np.nan), where="post",
-                           label=label)
+            line = ax.step(x, np.where(np.isfinite(best), best, np.nan), where="post", label=label)
             if "final_fitness" in h and np.isfinite(float(h.final_fitness)):
                 end = int(h.total_simulations) if variable == "n_simulations" else x[-1]
                 ax.plot(end, float(h.final_fitness), "*", ms=9, color=line[0].get_color())
-        ax.set(xlabel=xlabel, ylabel="best fitness", xscale="log" if wall_time else "linear",
-               yscale="log", title=f"{key[0]}, {key[1]} rods")
+        ax.set(
+            xlabel=xlabel,
+            ylabel="best fitness",
+            xscale="log" if wall_time else "linear",
+            yscale="log",
+            title=f"{key[0]}, {key[1]} rods",
+        )
         ax.legend(fontsize=7)
-    for ax in list(axes.flat)[len(panels):]:
+    for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
     fig.tight_layout()
     return save_figure(fig, outs)

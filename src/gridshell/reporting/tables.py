@@ -41,8 +41,10 @@ def _best_per_design(references: Sequence[xr.Dataset]) -> list[xr.Dataset]:
 
 def table2(references: Sequence[xr.Dataset]) -> pd.DataFrame:
     """Best genes of every target and rod count (gene name × design)."""
-    columns = {_label(ds): pd.Series(ds.genes.values, index=[str(g) for g in ds.gene.values])
-               for ds in _best_per_design(references)}
+    columns = {
+        _label(ds): pd.Series(ds.genes.values, index=[str(g) for g in ds.gene.values])
+        for ds in _best_per_design(references)
+    }
     table = pd.DataFrame(columns)
     table.index.name = "gene"
     return table
@@ -57,8 +59,10 @@ def paper_fitness(ds: xr.Dataset) -> float | str:
     """The paper's reported eq. (22) fitness for the design of simulation dataset ``ds`` when
     its target is a paper target with the paper's parameters ("" otherwise)."""
     kind, rods = ds.attrs["target_kind"], rod_count(ds)
-    if kind not in PAPER_TARGETS or json.loads(ds.attrs["target_params"]) != \
-            paper_target(kind).params:
+    if (
+        kind not in PAPER_TARGETS
+        or json.loads(ds.attrs["target_params"]) != paper_target(kind).params
+    ):
         return ""
     reported = paper_reference()["reported_fitness"]
     if rods == 10:
@@ -105,32 +109,51 @@ def goal_columns(history: xr.Dataset, reference: xr.Dataset, table2: xr.Dataset 
     columns = {"valid": reference.attrs.get("fitness_check", "")}
     if table2 is None or printed == "":
         return columns
-    fidelities = (("search", float(history.final_fitness), True,
-                   float(table2.attrs["search_fitness"]), table2.attrs["search_fitness_check"]),
-                  ("reference", float(reference.fitness), columns["valid"] == "ok",
-                   float(table2.fitness), table2.attrs.get("fitness_check", "")))
+    fidelities = (
+        (
+            "search",
+            float(history.final_fitness),
+            True,
+            float(table2.attrs["search_fitness"]),
+            table2.attrs["search_fitness_check"],
+        ),
+        (
+            "reference",
+            float(reference.fitness),
+            columns["valid"] == "ok",
+            float(table2.fitness),
+            table2.attrs.get("fitness_check", ""),
+        ),
+    )
     for fidelity, ours, ours_valid, own, own_check in fidelities:
         goal = min(float(printed), own) if own_check == "ok" else float(printed)
-        columns |= {f"Table 2 design ({fidelity})": own,
-                    f"Table 2 design valid ({fidelity})": own_check,
-                    f"goal ({fidelity})": goal,
-                    f"meets goal ({fidelity})": "yes" if ours_valid and ours <= goal else "no"}
+        columns |= {
+            f"Table 2 design ({fidelity})": own,
+            f"Table 2 design valid ({fidelity})": own_check,
+            f"goal ({fidelity})": goal,
+            f"meets goal ({fidelity})": "yes" if ours_valid and ours <= goal else "no",
+        }
     return columns
 
 
-def summary(histories: Sequence[xr.Dataset], references: Sequence[xr.Dataset],
-            initials: Sequence[xr.Dataset],
-            table2: Sequence[xr.Dataset] = ()) -> pd.DataFrame:
+def summary(
+    histories: Sequence[xr.Dataset],
+    references: Sequence[xr.Dataset],
+    initials: Sequence[xr.Dataset],
+    table2: Sequence[xr.Dataset] = (),
+) -> pd.DataFrame:
     """Summary of every run; ``histories[i]`` and ``references[i]`` belong to one run, initial
     guesses are matched by target and rod count, the paper's Table 2 designs (``table2``,
     re-simulated at reference fidelity) by target for the 10-rod runs."""
     start = {(ds.attrs["target_name"], rod_count(ds)): ds for ds in initials}
     own = {ds.attrs["target_name"]: ds for ds in table2}
     rows = []
-    for h, r in zip(histories, references):
+    for h, r in zip(histories, references, strict=True):
         name = r.attrs["target_name"]
-        rows.append(summary_row(h, r, start[(name, rod_count(r))])
-                    | goal_columns(h, r, own.get(name) if rod_count(r) == 10 else None))
+        rows.append(
+            summary_row(h, r, start[(name, rod_count(r))])
+            | goal_columns(h, r, own.get(name) if rod_count(r) == 10 else None)
+        )
     return pd.DataFrame(rows)
 
 
@@ -138,4 +161,5 @@ def write_table(table: pd.DataFrame, csv_path, markdown_path, index: bool = Fals
     """Write ``table`` as CSV and as a Markdown table (4 significant digits)."""
     table.to_csv(csv_path, index=index)
     Path(markdown_path).write_text(
-        table.to_markdown(index=index, floatfmt=".4g") + "\n", encoding="utf-8")
+        table.to_markdown(index=index, floatfmt=".4g") + "\n", encoding="utf-8"
+    )

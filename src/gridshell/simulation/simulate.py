@@ -2,11 +2,12 @@
 
 ``simulate(design, settings)`` builds the rod network (crossings as shared nodes, the mapping
 method, or as spring-joined node pairs, see ``SimulationSettings.joint``), picks the model
-(centreline when the scene allows, see :mod:`gridshell.mechanics.centreline`), runs the chosen solver and
-measures the result: strains, energy split, fitness (eq. 22 and node-to-surface distances),
-GC7 and a stability certificate of the final equilibrium. A failed solve is a clean result with
-``converged = False`` and its reason; positions are never NaN. ``result.selection`` says what
-picked the buckling branch (bias, an optional seeded :class:`Imperfection`, a saddle left).
+(centreline when the scene allows, see :mod:`gridshell.mechanics.centreline`), runs the chosen
+solver and measures the result: strains, energy split, fitness (eq. 22 and node-to-surface
+distances), GC7 and a stability certificate of the final equilibrium. A failed solve is a clean
+result with ``converged = False`` and its reason; positions are never NaN. ``result.selection``
+says what picked the buckling branch (bias, an optional seeded :class:`Imperfection`, a saddle
+left).
 """
 
 from __future__ import annotations
@@ -18,18 +19,18 @@ from functools import partial
 import numpy as np
 
 from gridshell.design.constraints import check_gc7
-from gridshell.simulation.shape_error import ShapeError, shape_error
-from gridshell.solvers.assembly import DofAssembler
 from gridshell.mechanics.centreline import CentrelineModel, SpringJoints
 from gridshell.mechanics.network import RodNetwork, gridshell_network
 from gridshell.mechanics.section import Section
+from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
+from gridshell.simulation.shape_error import ShapeError, shape_error
+from gridshell.solvers.assembly import DofAssembler
+from gridshell.solvers.dofmap import DofMap
 from gridshell.solvers.dynamic import DynamicSettings, solve_dynamic
 from gridshell.solvers.linalg import negative_curvature_direction, single_threaded_blas
 from gridshell.solvers.newton import NewtonSettings
-from gridshell.solvers.static import StaticSettings, solve_from_nearby, solve_static
-from gridshell.solvers.dofmap import DofMap
 from gridshell.solvers.stability import NOT_AN_EQUILIBRIUM, StabilityCertificate, certify
-from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
+from gridshell.solvers.static import StaticSettings, solve_from_nearby, solve_static
 
 SOLVERS = ("static", "dynamic")
 MODELS = ("auto", "centreline", "full")
@@ -42,14 +43,16 @@ class SimulationSettings:
     """Everything that defines a forward simulation besides the design.
 
     ``force_rtol`` sets the Newton force tolerance relative to the force scale EI / L² (L the
-    mean rod length; the tolerance applied, in N, is recorded in the result); ``bias_gravity`` (m/s²) gives the upward body force rho A g per unit length that
-    selects the upward buckling mode early in the actuation.
+    mean rod length; the tolerance applied, in N, is recorded in the result); ``bias_gravity``
+    (m/s²) gives the upward body force rho A g per unit length that selects the upward buckling
+    mode early in the actuation.
 
     ``joint`` says how two rods meet at a crossing (paper section 3.2): "shared" (one node, the
     mapping method), "spring-implicit" (two nodes joined by a spring in the Newton system) or
     "spring-explicit" (the spring force of the previous time step applied as an external force;
     dynamic solver only). ``spring_stiffness`` is k_s as a multiple of EI: k_s = c EI / (1 m)²,
-    in N, and each spring's stiffness is k_s / 1e-6 m (see :mod:`gridshell.mechanics.energies.spring`).
+    in N, and each spring's stiffness is k_s / 1e-6 m (see
+    :mod:`gridshell.mechanics.energies.spring`).
     """
 
     solver: str = "static"
@@ -74,8 +77,9 @@ class SimulationSettings:
         if self.model not in MODELS:
             raise ValueError(f"unknown model {self.model!r}; expected one of {MODELS}")
         if self.symmetry not in SYMMETRY:
-            raise ValueError(f"unknown symmetry option {self.symmetry!r}; expected one of "
-                             f"{SYMMETRY}")
+            raise ValueError(
+                f"unknown symmetry option {self.symmetry!r}; expected one of {SYMMETRY}"
+            )
         if not self.force_rtol > 0:
             raise ValueError(f"force_rtol must be > 0, got {self.force_rtol!r}")
         self._check_joint()
@@ -83,18 +87,24 @@ class SimulationSettings:
         unit = "lambda" if self.solver == "static" else "time (s)"
         bad = [t for t in self.snapshots if not 0.0 <= t <= end]
         if bad:
-            raise ValueError(f"snapshots {bad} outside [0, {end:g}]: for the {self.solver} "
-                             f"solver they are values of the actuation {unit}")
+            raise ValueError(
+                f"snapshots {bad} outside [0, {end:g}]: for the {self.solver} "
+                f"solver they are values of the actuation {unit}"
+            )
 
     def _check_joint(self) -> None:
         if self.joint not in JOINTS:
             raise ValueError(f"unknown joint {self.joint!r}; expected one of {JOINTS}")
         if not (np.isfinite(self.spring_stiffness) and self.spring_stiffness > 0):
-            raise ValueError(f"spring_stiffness (a multiple of EI) must be a positive number, "
-                             f"got {self.spring_stiffness!r}")
+            raise ValueError(
+                f"spring_stiffness (a multiple of EI) must be a positive number, "
+                f"got {self.spring_stiffness!r}"
+            )
         if self.joint == "spring-explicit" and self.solver != "dynamic":
-            raise ValueError(f"joint 'spring-explicit' integrates the springs in time and needs "
-                             f"solver='dynamic', got solver={self.solver!r}")
+            raise ValueError(
+                f"joint 'spring-explicit' integrates the springs in time and needs "
+                f"solver='dynamic', got solver={self.solver!r}"
+            )
 
     @property
     def network_joint(self) -> str:
@@ -144,8 +154,7 @@ class Imperfection:
         if self.load:
             parts.append(f"smooth random out-of-plane load up to {self.load:g} m/s^2")
         if self.shape:
-            parts.append(f"smooth random initial out-of-plane offset up to "
-                         f"{1e3 * self.shape:g} mm")
+            parts.append(f"smooth random initial out-of-plane offset up to {1e3 * self.shape:g} mm")
         return " + ".join(parts) + f" (seed {self.seed})" if parts else "no imperfection"
 
 
@@ -175,8 +184,8 @@ class SimulationResult:
     symmetry: str = "none"
     snapshots: list = field(default_factory=list)
     joint: str = "shared"
-    joint_gap: float = 0.0          # largest distance between spring-joined nodes, m
-    selection: str = ""             # what selected the buckling branch, in words
+    joint_gap: float = 0.0  # largest distance between spring-joined nodes, m
+    selection: str = ""  # what selected the buckling branch, in words
 
     @property
     def max_strain(self) -> float:
@@ -187,18 +196,22 @@ def choose_model(model: str, section: Section) -> tuple[str, str]:
     """Resolve ``model='auto'`` and say why."""
     if model == "auto":
         if section.isotropic:
-            return "centreline", ("auto: isotropic section, straight rods, moment-free joints "
-                                  "and ends -> zero equilibrium twist, centreline model exact")
+            return "centreline", (
+                "auto: isotropic section, straight rods, moment-free joints "
+                "and ends -> zero equilibrium twist, centreline model exact"
+            )
         return "full", "auto: anisotropic section needs twist DOFs"
     if model == "centreline" and not section.isotropic:
         raise ValueError("model 'centreline' needs an isotropic section; use 'full' or 'auto'")
     return model, f"requested: {model}"
 
 
-def build_model(name: str, network: RodNetwork, section: Section,
-                springs: SpringJoints | None = None):
+def build_model(
+    name: str, network: RodNetwork, section: Section, springs: SpringJoints | None = None
+):
     if name == "full":
         from gridshell.mechanics.full import FullModel
+
         return FullModel(network, section, springs)
     return CentrelineModel(network, section, springs)
 
@@ -207,8 +220,10 @@ def spring_joints(network: RodNetwork, settings: SimulationSettings) -> SpringJo
     """The network's spring joints for ``settings`` (None for shared nodes); ValueError when the
     network does not match the joint method."""
     if (settings.joint == "shared") != (len(network.spring_pairs) == 0):
-        raise ValueError(f"joint {settings.joint!r} needs a network built with "
-                         f"gridshell_network(..., joint={settings.network_joint!r})")
+        raise ValueError(
+            f"joint {settings.joint!r} needs a network built with "
+            f"gridshell_network(..., joint={settings.network_joint!r})"
+        )
     if settings.joint == "shared":
         return None
     return SpringJoints(network, settings.spring_stiffness * min(settings.section.EI))
@@ -217,13 +232,17 @@ def spring_joints(network: RodNetwork, settings: SimulationSettings) -> SpringJo
 def force_tolerance(network: RodNetwork, section: Section, rtol: float) -> float:
     """Newton force tolerance (N): ``rtol * EI / L²`` with L the mean rod length."""
     mean_length = network.rest_lengths.sum() / max(len(network.rods), 1)
-    return rtol * min(section.EI) / mean_length ** 2
+    return rtol * min(section.EI) / mean_length**2
 
 
 @single_threaded_blas
-def simulate_network(network: RodNetwork, settings: SimulationSettings, target=None,
-                     warm_start: SimulationResult | None = None,
-                     imperfection: Imperfection | None = None):
+def simulate_network(
+    network: RodNetwork,
+    settings: SimulationSettings,
+    target=None,
+    warm_start: SimulationResult | None = None,
+    imperfection: Imperfection | None = None,
+):
     """Buckle a rod network; ``target`` (optional) scores the shape.
 
     ``warm_start``: the result of a nearby design with the same network topology (same node
@@ -237,14 +256,18 @@ def simulate_network(network: RodNetwork, settings: SimulationSettings, target=N
     joints = spring_joints(network, settings)
     implicit = joints if settings.joint == "spring-implicit" else None
     model = build_model(name, network, settings.section, implicit)
-    newton = NewtonSettings(force_tol=force_tolerance(network, settings.section,
-                                                      settings.force_rtol),
-                            max_iterations=settings.max_iterations)
+    newton = NewtonSettings(
+        force_tol=force_tolerance(network, settings.section, settings.force_rtol),
+        max_iterations=settings.max_iterations,
+    )
     sec = settings.section
     bias = model.body_force(np.array([0.0, 0.0, sec.density * sec.area * settings.bias_gravity]))
-    q0 = model.with_prescribed(np.concatenate([network.rest_positions.ravel(),
-                                               np.zeros(model.n_dofs - 3 * network.n_nodes)]),
-                               0.0)
+    q0 = model.with_prescribed(
+        np.concatenate(
+            [network.rest_positions.ravel(), np.zeros(model.n_dofs - 3 * network.n_nodes)]
+        ),
+        0.0,
+    )
     static_settings = settings.static
     if imperfection is not None:
         bias, q0, static_settings = _imperfect(model, network, settings, imperfection, bias, q0)
@@ -252,13 +275,16 @@ def simulate_network(network: RodNetwork, settings: SimulationSettings, target=N
     broken = imperfection is not None and bool(imperfection.load or imperfection.shape)
     reduction = _reduce_by_symmetry(model, network, settings, broken)
     outcome = None
-    if warm_start is not None and settings.solver == "static" \
-            and _same_topology(warm_start.network, network):
+    if (
+        warm_start is not None
+        and settings.solver == "static"
+        and _same_topology(warm_start.network, network)
+    ):
         q_warm = q0.copy()
-        q_warm[:3 * network.n_nodes] = warm_start.positions.ravel()
+        q_warm[: 3 * network.n_nodes] = warm_start.positions.ravel()
         outcome = solve_from_nearby(model, q_warm, newton)
         selection = "warm start from a nearby design's equilibrium (keeps its branch)"
-        if not outcome.converged:                       # fall back to the full protocol
+        if not outcome.converged:  # fall back to the full protocol
             model, outcome = build_model(name, network, settings.section, implicit), None
             reduction = _reduce_by_symmetry(model, network, settings, broken)
             selection = _selection(settings, imperfection, static_settings)
@@ -269,8 +295,11 @@ def simulate_network(network: RodNetwork, settings: SimulationSettings, target=N
         solver_settings = static_settings if settings.solver == "static" else settings.dynamic
         outcome = solver(model, q0, bias, solver_settings, newton, settings.snapshots)
     q = outcome.q
-    stability = (certify(_system_hessian(model, joints, q), settings.smallest_eigenvalue)
-                 if outcome.converged else NOT_AN_EQUILIBRIUM)
+    stability = (
+        certify(_system_hessian(model, joints, q), settings.smallest_eigenvalue)
+        if outcome.converged
+        else NOT_AN_EQUILIBRIUM
+    )
     if settings.solver == "static" and outcome.converged and not stability.stable:
         outcome, stability, note = _leave_unstable(model, outcome, stability, settings, newton)
         reduction += note
@@ -283,15 +312,31 @@ def simulate_network(network: RodNetwork, settings: SimulationSettings, target=N
     gc7_ok, z_min = check_gc7(positions)
     error = shape_error(positions, target) if target is not None else None
     return SimulationResult(
-        network=network, model=name, model_reason=why, positions=positions,
-        converged=outcome.converged, iterations=outcome.iterations, residual=outcome.residual,
-        reason=outcome.reason, steps=outcome.steps, strain=model.axial_strain(q),
-        energies=_energies(model, joints, q), stability=stability, gc7_ok=gc7_ok, z_min=z_min,
-        error=error, wall_time=time.perf_counter() - start, n_dofs=model.n_dofs,
-        n_free=len(model.free), force_tol=newton.force_tol, symmetry=reduction,
-        snapshots=outcome.snapshots, joint=settings.joint,
+        network=network,
+        model=name,
+        model_reason=why,
+        positions=positions,
+        converged=outcome.converged,
+        iterations=outcome.iterations,
+        residual=outcome.residual,
+        reason=outcome.reason,
+        steps=outcome.steps,
+        strain=model.axial_strain(q),
+        energies=_energies(model, joints, q),
+        stability=stability,
+        gc7_ok=gc7_ok,
+        z_min=z_min,
+        error=error,
+        wall_time=time.perf_counter() - start,
+        n_dofs=model.n_dofs,
+        n_free=len(model.free),
+        force_tol=newton.force_tol,
+        symmetry=reduction,
+        snapshots=outcome.snapshots,
+        joint=settings.joint,
         joint_gap=float(joints.gaps(q).max(initial=0.0)) if joints is not None else 0.0,
-        selection=selection)
+        selection=selection,
+    )
 
 
 def _system_hessian(model, joints: SpringJoints | None, q: np.ndarray):
@@ -301,8 +346,9 @@ def _system_hessian(model, joints: SpringJoints | None, q: np.ndarray):
     if joints is None or model.springs is not None:
         return hessian
     _, _, blocks = joints.evaluate(q, True)
-    return hessian + DofAssembler(model.n_dofs, DofMap.identity(model.free),
-                                  [joints.pair_dofs]).hessian([blocks])
+    return hessian + DofAssembler(
+        model.n_dofs, DofMap.identity(model.free), [joints.pair_dofs]
+    ).hessian([blocks])
 
 
 def _energies(model, joints: SpringJoints | None, q: np.ndarray) -> dict[str, float]:
@@ -311,19 +357,29 @@ def _energies(model, joints: SpringJoints | None, q: np.ndarray) -> dict[str, fl
     return {**model.energies(q), "spring": float(spring)}
 
 
-def simulate(design, settings: SimulationSettings | None = None,
-             warm_start: SimulationResult | None = None,
-             imperfection: Imperfection | None = None) -> SimulationResult:
+def simulate(
+    design,
+    settings: SimulationSettings | None = None,
+    warm_start: SimulationResult | None = None,
+    imperfection: Imperfection | None = None,
+) -> SimulationResult:
     """Forward simulation of a :class:`~gridshell.design.design.Design` (see
     :func:`simulate_network` for ``warm_start`` and ``imperfection``)."""
     settings = settings or SimulationSettings()
-    network = gridshell_network(design.layout, settings.nodes_per_cell,
-                                settings.min_end_fraction, settings.network_joint)
+    network = gridshell_network(
+        design.layout, settings.nodes_per_cell, settings.min_end_fraction, settings.network_joint
+    )
     return simulate_network(network, settings, design.target, warm_start, imperfection)
 
 
-def _imperfect(model, network: RodNetwork, settings: SimulationSettings,
-               imperfection: Imperfection, bias: np.ndarray, q0: np.ndarray):
+def _imperfect(
+    model,
+    network: RodNetwork,
+    settings: SimulationSettings,
+    imperfection: Imperfection,
+    bias: np.ndarray,
+    q0: np.ndarray,
+):
     """Bias force, start DOFs and static settings with ``imperfection`` applied."""
     static = settings.static
     rest = network.rest_positions
@@ -331,13 +387,16 @@ def _imperfect(model, network: RodNetwork, settings: SimulationSettings,
     if imperfection.load:
         sec = settings.section
         bias = bias.copy()
-        bias[2:3 * network.n_nodes:3] += (sec.density * sec.area * imperfection.load
-                                          * network.node_lengths() * shape)
+        bias[2 : 3 * network.n_nodes : 3] += (
+            sec.density * sec.area * imperfection.load * network.node_lengths() * shape
+        )
     if imperfection.shape:
         if settings.solver == "static":
             if settings.bias_gravity or imperfection.load:
-                raise ValueError("a shape imperfection with the static solver replaces the "
-                                 "pre-load: it needs bias_gravity = 0 and load = 0")
+                raise ValueError(
+                    "a shape imperfection with the static solver replaces the "
+                    "pre-load: it needs bias_gravity = 0 and load = 0"
+                )
             static = replace(static, bias_fraction=0.0)
         q0 = q0.copy()
         free = network.free_nodes
@@ -345,16 +404,18 @@ def _imperfect(model, network: RodNetwork, settings: SimulationSettings,
     return bias, q0, static
 
 
-def _selection(settings: SimulationSettings, imperfection: Imperfection | None,
-               static: StaticSettings) -> str:
+def _selection(
+    settings: SimulationSettings, imperfection: Imperfection | None, static: StaticSettings
+) -> str:
     """What selects the buckling branch, in words (recorded in the result)."""
     g = settings.bias_gravity
     if settings.solver == "static":
         when = f"static pre-load and lambda <= {static.bias_fraction:g}"
     else:
         when = f"t <= {settings.dynamic.bias_time:g} s"
-    parts = [f"{'upward' if g > 0 else 'downward'} bias gravity {abs(g):g} m/s^2 ({when})"] \
-        if g else []
+    parts = (
+        [f"{'upward' if g > 0 else 'downward'} bias gravity {abs(g):g} m/s^2 ({when})"] if g else []
+    )
     if imperfection is not None and imperfection.shape and settings.solver == "static":
         parts.append(imperfection.describe() + " (static: no pre-load, no bias)")
     elif imperfection is not None and imperfection.load:
@@ -366,15 +427,16 @@ def _selection(settings: SimulationSettings, imperfection: Imperfection | None,
     return " + ".join(parts)
 
 
-def _reduce_by_symmetry(model, network: RodNetwork, settings: SimulationSettings,
-                       broken: bool = False) -> str:
+def _reduce_by_symmetry(
+    model, network: RodNetwork, settings: SimulationSettings, broken: bool = False
+) -> str:
     """Solve on mirror-image representatives when allowed (not when an imperfection has
     ``broken`` the symmetry); returns what was done, in words."""
     if settings.symmetry == "none" or settings.solver != "static" or model.name != "centreline":
         return "none"
     if broken:
         return "none (an imperfection breaks the mirror symmetry)"
-    if settings.joint != "shared":      # mirrors are found by rest position: pairs coincide
+    if settings.joint != "shared":  # mirrors are found by rest position: pairs coincide
         return "none (spring joints: coincident node pairs)"
     group = symmetry_group(network)
     if len(group) == 1:
@@ -383,8 +445,9 @@ def _reduce_by_symmetry(model, network: RodNetwork, settings: SimulationSettings
     return model.dofs.description
 
 
-def _leave_unstable(model, outcome, stability, settings: SimulationSettings,
-                    newton: NewtonSettings):
+def _leave_unstable(
+    model, outcome, stability, settings: SimulationSettings, newton: NewtonSettings
+):
     """From an unstable equilibrium (a saddle, e.g. a symmetric state that prefers to break
     symmetry), kick 1 mm along a direction of negative curvature and re-solve on all DOFs with
     the saddle-escaping Newton step; keep the result only if it is stable.
@@ -396,8 +459,9 @@ def _leave_unstable(model, outcome, stability, settings: SimulationSettings,
         return outcome, stability, ""
     kick = outcome.q.copy()
     kick[model.free] += 1e-3 * direction / np.abs(direction).max()
-    left = solve_from_nearby(model, kick, replace(newton, escape_saddles=True,
-                                                  max_iterations=4 * newton.max_iterations))
+    left = solve_from_nearby(
+        model, kick, replace(newton, escape_saddles=True, max_iterations=4 * newton.max_iterations)
+    )
     left_stability = certify(model.free_hessian(left.q), settings.smallest_eigenvalue)
     if left.converged and left_stability.stable:
         left.iterations += outcome.iterations
@@ -408,6 +472,8 @@ def _leave_unstable(model, outcome, stability, settings: SimulationSettings,
 
 
 def _same_topology(a: RodNetwork, b: RodNetwork) -> bool:
-    return a.n_nodes == b.n_nodes and a.edges.shape == b.edges.shape \
+    return (
+        a.n_nodes == b.n_nodes
+        and a.edges.shape == b.edges.shape
         and bool(np.array_equal(a.edges, b.edges))
-
+    )

@@ -36,12 +36,12 @@ class DofAssembler:
             r, c = np.repeat(dofs, d, axis=1).ravel(), np.tile(dofs, (1, d)).ravel()
             rows.append(local[r]), cols.append(local[c]), weights.append(coef[r] * coef[c])
         # the diagonal family (masses, damping) is always in the pattern
-        rows.append(dofmap.reduced), cols.append(dofmap.reduced), weights.append(dofmap.coef ** 2)
+        rows.append(dofmap.reduced), cols.append(dofmap.reduced), weights.append(dofmap.coef**2)
         self._diagonal_dofs = dofmap.full
         rows, cols, weights = map(np.concatenate, (rows, cols, weights))
         self._keep = (rows >= 0) & (cols >= 0)
         self._weights = weights[self._keep]
-        key = cols[self._keep] * self.n + rows[self._keep]            # CSC order: column major
+        key = cols[self._keep] * self.n + rows[self._keep]  # CSC order: column major
         unique, self._slot = np.unique(key, return_inverse=True)
         self._keys = unique
         self._indices = (unique % self.n).astype(np.int32)
@@ -56,14 +56,17 @@ class DofAssembler:
         ``diagonal`` (length n_dofs) is added to the diagonal of the model's Hessian (masses,
         damping) when given.
         """
-        extra = (np.zeros(len(self._diagonal_dofs)) if diagonal is None
-                 else diagonal[self._diagonal_dofs])
+        extra = (
+            np.zeros(len(self._diagonal_dofs))
+            if diagonal is None
+            else diagonal[self._diagonal_dofs]
+        )
         values = np.concatenate([b.reshape(-1) for b in blocks] + [extra])[self._keep]
         data = np.bincount(self._slot, weights=values * self._weights, minlength=self._nnz)
-        if self.n <= DENSE_LIMIT:          # small systems factorise fastest as dense arrays
+        if self.n <= DENSE_LIMIT:  # small systems factorise fastest as dense arrays
             dense = np.zeros(self.n * self.n)
             dense[self._keys] = data
-            return dense.reshape(self.n, self.n)   # symmetric: column-major keys are fine
+            return dense.reshape(self.n, self.n)  # symmetric: column-major keys are fine
         # a fresh matrix object per call (callers keep factorisations of earlier ones), built
         # without scipy's format checks: the pattern is canonical by construction
         matrix = csc_matrix((self.n, self.n))
@@ -73,10 +76,11 @@ class DofAssembler:
         return matrix
 
 
-def scatter_gradient(n_dofs: int, element_dofs: list[np.ndarray],
-                     grads: list[np.ndarray]) -> np.ndarray:
+def scatter_gradient(
+    n_dofs: int, element_dofs: list[np.ndarray], grads: list[np.ndarray]
+) -> np.ndarray:
     """Global gradient (length n_dofs) from element gradients."""
     out = np.zeros(n_dofs)
-    for dofs, g in zip(element_dofs, grads):
+    for dofs, g in zip(element_dofs, grads, strict=True):
         out += np.bincount(dofs.ravel(), weights=g.ravel(), minlength=n_dofs)
     return out

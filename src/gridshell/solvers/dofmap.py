@@ -2,9 +2,9 @@
 
 ``q[full] = coef * r[reduced]``: each free DOF of the model is a multiple of one unknown. The
 identity map (every free DOF its own unknown, coefficient 1) is the plain model; a symmetry
-reduction (:mod:`gridshell.mechanics.symmetry`) maps a whole orbit of mirror-image DOFs onto one unknown.
-Gradients map back with the transpose, so Newton on ``r`` minimises the same energy restricted to
-the symmetric configurations.
+reduction (:mod:`gridshell.mechanics.symmetry`) maps a whole orbit of mirror-image DOFs onto one
+unknown. Gradients map back with the transpose, so Newton on ``r`` minimises the same energy
+restricted to the symmetric configurations.
 """
 
 from __future__ import annotations
@@ -15,17 +15,23 @@ import numpy as np
 class DofMap:
     """Sparse map from ``n_reduced`` unknowns onto the free DOFs ``full`` of a model."""
 
-    def __init__(self, full: np.ndarray, reduced: np.ndarray, coef: np.ndarray, n_reduced: int,
-                 description: str = "none"):
+    def __init__(
+        self,
+        full: np.ndarray,
+        reduced: np.ndarray,
+        coef: np.ndarray,
+        n_reduced: int,
+        description: str = "none",
+    ):
         self.full = np.asarray(full, dtype=np.int64)
         self.reduced = np.asarray(reduced, dtype=np.int64)
         self.coef = np.asarray(coef, dtype=float)
         self.n_reduced = int(n_reduced)
         self.description = description
-        self._norm = np.bincount(self.reduced, weights=self.coef ** 2, minlength=self.n_reduced)
+        self._norm = np.bincount(self.reduced, weights=self.coef**2, minlength=self.n_reduced)
 
     @classmethod
-    def identity(cls, free: np.ndarray) -> "DofMap":
+    def identity(cls, free: np.ndarray) -> DofMap:
         free = np.asarray(free, dtype=np.int64)
         return cls(free, np.arange(len(free)), np.ones(len(free)), len(free))
 
@@ -38,10 +44,13 @@ class DofMap:
     def restrict(self, q: np.ndarray) -> np.ndarray:
         """Unknowns of the mapped configuration nearest to ``q`` (least squares; exact when q is
         in the range of the map)."""
-        return np.bincount(self.reduced, weights=self.coef * q[self.full],
-                           minlength=self.n_reduced) / self._norm
+        return (
+            np.bincount(self.reduced, weights=self.coef * q[self.full], minlength=self.n_reduced)
+            / self._norm
+        )
 
     def reduce(self, gradient: np.ndarray) -> np.ndarray:
         """Gradient with respect to the unknowns (transpose of the map)."""
-        return np.bincount(self.reduced, weights=self.coef * gradient[self.full],
-                           minlength=self.n_reduced)
+        return np.bincount(
+            self.reduced, weights=self.coef * gradient[self.full], minlength=self.n_reduced
+        )

@@ -47,12 +47,21 @@ class DynamicSettings:
 
     def __post_init__(self):
         if not (self.dt > 0 and self.total_time >= self.actuation_time > 0):
-            raise ValueError(f"need dt > 0 and total_time >= actuation_time > 0, got dt={self.dt},"
-                             f" total_time={self.total_time}, actuation_time={self.actuation_time}")
+            raise ValueError(
+                f"need dt > 0 and total_time >= actuation_time > 0, got dt={self.dt},"
+                f" total_time={self.total_time}, actuation_time={self.actuation_time}"
+            )
 
 
-def solve_dynamic(model, q0: np.ndarray, bias_force: np.ndarray, settings: DynamicSettings,
-                  newton: NewtonSettings, snapshot_at=(), explicit=None) -> SolveOutcome:
+def solve_dynamic(
+    model,
+    q0: np.ndarray,
+    bias_force: np.ndarray,
+    settings: DynamicSettings,
+    newton: NewtonSettings,
+    snapshot_at=(),
+    explicit=None,
+) -> SolveOutcome:
     """Run the actuation in time from the flat state ``q0`` at rest, then relax to rest.
 
     ``explicit``: a term kept out of ``model`` with a ``force(q)`` method (N), integrated
@@ -79,16 +88,23 @@ def solve_dynamic(model, q0: np.ndarray, bias_force: np.ndarray, settings: Dynam
                 break
             dt *= 0.5
         else:
-            return SolveOutcome(q, False, iterations, result.residual,
-                                f"time step failed at t={t:.4g} s: {result.reason}", steps,
-                                snapshots)
+            return SolveOutcome(
+                q,
+                False,
+                iterations,
+                result.residual,
+                f"time step failed at t={t:.4g} s: {result.reason}",
+                steps,
+                snapshots,
+            )
         if explicit is not None and _escaped(model, q_new, limit):
             return _blow_up(q, iterations, result, steps, snapshots, f"at t={t:.4g} s", limit)
         v, q, t, steps = (q_new - q) / dt, q_new, t + dt, steps + 1
         model.commit(q)
         snapshots += [(s, model.positions(q).copy()) for s in targets if t - dt < s <= t + 1e-9]
-    return _relax(model, q, v, mass, settings, newton, iterations, steps, snapshots, explicit,
-                  limit)
+    return _relax(
+        model, q, v, mass, settings, newton, iterations, steps, snapshots, explicit, limit
+    )
 
 
 def _explicit_force(explicit, q: np.ndarray) -> np.ndarray | None:
@@ -110,13 +126,18 @@ def _escaped(model, q: np.ndarray, limit: float) -> bool:
 
 def _blow_up(q, iterations, result, steps, snapshots, when: str, limit: float) -> SolveOutcome:
     """Failed outcome at the last good state ``q`` after an explicit blow-up ``when``."""
-    return SolveOutcome(q, False, iterations, result.residual,
-                        f"blow-up {when}: the explicit force drove a node beyond {limit:.3g} m",
-                        steps, snapshots)
+    return SolveOutcome(
+        q,
+        False,
+        iterations,
+        result.residual,
+        f"blow-up {when}: the explicit force drove a node beyond {limit:.3g} m",
+        steps,
+        snapshots,
+    )
 
 
-def _step(model, q, v, t_new, dt, mass, force, settings: DynamicSettings,
-          newton: NewtonSettings):
+def _step(model, q, v, t_new, dt, mass, force, settings: DynamicSettings, newton: NewtonSettings):
     """One implicit Euler step to time ``t_new``; returns (Newton result, full DOFs)."""
     fraction = min(t_new / settings.actuation_time, 1.0)
     guess = model.with_prescribed(q + dt * v, fraction)
@@ -126,16 +147,36 @@ def _step(model, q, v, t_new, dt, mass, force, settings: DynamicSettings,
     return result, objective.full(result.q)
 
 
-def _relax(model, q, v, mass, settings: DynamicSettings, newton: NewtonSettings, iterations,
-           steps, snapshots, explicit=None, limit=np.inf):
+def _relax(
+    model,
+    q,
+    v,
+    mass,
+    settings: DynamicSettings,
+    newton: NewtonSettings,
+    iterations,
+    steps,
+    snapshots,
+    explicit=None,
+    limit=np.inf,
+):
     """Implicit steps with a doubling time step until the static residual is converged (the
     residual includes the explicit term's force at the current state)."""
     dt = settings.dt
     residual = np.inf
     for _ in range(settings.relax_steps):
         dt *= 2.0
-        result, q_new = _step(model, q, v, settings.total_time, dt, mass,
-                              _explicit_force(explicit, q), settings, newton)
+        result, q_new = _step(
+            model,
+            q,
+            v,
+            settings.total_time,
+            dt,
+            mass,
+            _explicit_force(explicit, q),
+            settings,
+            newton,
+        )
         iterations += result.iterations
         if not result.converged:
             dt *= 0.25
@@ -149,6 +190,12 @@ def _relax(model, q, v, mass, settings: DynamicSettings, newton: NewtonSettings,
         residual = float(np.max(np.abs(grad))) if grad.size else 0.0
         if residual <= newton.force_tol:
             return SolveOutcome(q, True, iterations, residual, "converged", steps, snapshots)
-    return SolveOutcome(q, False, iterations, residual,
-                        f"not at rest after {settings.relax_steps} relaxation steps", steps,
-                        snapshots)
+    return SolveOutcome(
+        q,
+        False,
+        iterations,
+        residual,
+        f"not at rest after {settings.relax_steps} relaxation steps",
+        steps,
+        snapshots,
+    )

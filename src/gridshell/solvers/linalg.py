@@ -46,8 +46,12 @@ def factor_symmetric(H):
         except LinAlgError:
             return None, False
     try:
-        lu = splu(H.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                  options={"SymmetricMode": True})
+        lu = splu(
+            H.tocsc(),
+            permc_spec="MMD_AT_PLUS_A",
+            diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
+        )
     except RuntimeError:
         return None, False
     pivots = lu.U.diagonal()

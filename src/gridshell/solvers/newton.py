@@ -11,12 +11,17 @@ keeps every accepted iterate finite and lower in energy.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
-from gridshell.solvers.linalg import factor_symmetric, negative_curvature_direction, shifted, solve_pivoted
+from gridshell.solvers.linalg import (
+    factor_symmetric,
+    negative_curvature_direction,
+    shifted,
+    solve_pivoted,
+)
 
 # (q_free, want_hessian) -> (merit, gradient on free DOFs, Hessian on free DOFs or None)
 Objective = Callable[[np.ndarray, bool], tuple[float, np.ndarray, object]]
@@ -75,7 +80,7 @@ def _descent_step(H, g: np.ndarray, q: np.ndarray, settings: NewtonSettings):
         v = -v if g @ v > 0 else v
         mu = 2.0 * abs(v @ (H @ v)) / (v @ v)
     else:
-        d = solve_pivoted(H, -g)             # pivoting keeps the indefinite solve accurate
+        d = solve_pivoted(H, -g)  # pivoting keeps the indefinite solve accurate
         if d is not None and g @ d < 0.0:
             return d, 0, None
         diag = np.abs(H.diagonal())
@@ -103,8 +108,9 @@ def _line_search(objective: Objective, q, phi, g, d, residual, settings: NewtonS
         if np.isfinite(phi_t) and np.all(np.isfinite(g_t)):
             armijo = phi_t <= phi + settings.armijo * alpha * slope
             # at round-off level the energy stalls: accept when the residual still drops
-            stalled = abs(phi_t - phi) <= 1e-12 * max(1.0, abs(phi)) \
-                and np.max(np.abs(g_t)) < residual
+            stalled = (
+                abs(phi_t - phi) <= 1e-12 * max(1.0, abs(phi)) and np.max(np.abs(g_t)) < residual
+            )
             if armijo or stalled:
                 return trial, phi_t, g_t, H_t
         alpha *= 0.5
@@ -138,11 +144,18 @@ def minimise(objective: Objective, q0: np.ndarray, settings: NewtonSettings) -> 
         if d is None:
             return NewtonResult(q, False, it, residual, "no descent direction", shifted)
         if np.max(np.abs(d)) <= 1e-13 * (1.0 + np.max(np.abs(q))):
-            return NewtonResult(q, True, it, residual, "converged (step at round-off level)",
-                                shifted)
+            return NewtonResult(
+                q, True, it, residual, "converged (step at round-off level)", shifted
+            )
         accepted = _line_search(objective, q, phi, g, d, residual, settings)
         if accepted is None:
             return NewtonResult(q, False, it, residual, "line search failed", shifted)
         q, phi, g, H = accepted
-    return NewtonResult(q, False, settings.max_iterations, residual,
-                        f"not converged in {settings.max_iterations} iterations", shifted)
+    return NewtonResult(
+        q,
+        False,
+        settings.max_iterations,
+        residual,
+        f"not converged in {settings.max_iterations} iterations",
+        shifted,
+    )

@@ -27,15 +27,20 @@ class Potential:
     Its gradient is the residual of the equilibrium (or of eq. 14 with inertia).
     """
 
-    def __init__(self, model, q_full: np.ndarray, force: np.ndarray | None = None,
-                 inertia: Inertia | None = None):
+    def __init__(
+        self,
+        model,
+        q_full: np.ndarray,
+        force: np.ndarray | None = None,
+        inertia: Inertia | None = None,
+    ):
         self.model = model
         self.q_full = q_full
         self.force = np.zeros(model.n_dofs) if force is None else force
         self.inertia = inertia
         self.diagonal = None
         if inertia is not None:
-            self.diagonal = inertia.mass * (1.0 / inertia.dt ** 2 + inertia.damping / inertia.dt)
+            self.diagonal = inertia.mass * (1.0 / inertia.dt**2 + inertia.damping / inertia.dt)
 
     def full(self, r: np.ndarray) -> np.ndarray:
         """Full DOF vector of the solver's unknowns ``r``."""
@@ -55,7 +60,7 @@ class Potential:
             dq = q - self.inertia.q_pred
             step = q - self.inertia.q_prev
             c = self.inertia.damping
-            phi += 0.5 / dt ** 2 * (m @ dq ** 2) + 0.5 * c / dt * (m @ step ** 2)
-            grad = grad + m * dq / dt ** 2 + c * m * step / dt
+            phi += 0.5 / dt**2 * (m @ dq**2) + 0.5 * c / dt * (m @ step**2)
+            grad = grad + m * dq / dt**2 + c * m * step / dt
         hessian = self.model.assembler.hessian(blocks, self.diagonal) if want_hessian else None
         return phi, self.model.dofs.reduce(grad), hessian

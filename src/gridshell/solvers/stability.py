@@ -38,8 +38,13 @@ def _smallest_eigenvalue(hessian) -> float:
         dense = hessian.toarray() if issparse(hessian) else hessian
         return float(np.linalg.eigvalsh(dense)[0])
     try:
-        value = eigsh(hessian, k=1, sigma=-1e-8 * abs(hessian.diagonal()).max(), which="LM",
-                      return_eigenvectors=False)
+        value = eigsh(
+            hessian,
+            k=1,
+            sigma=-1e-8 * abs(hessian.diagonal()).max(),
+            which="LM",
+            return_eigenvectors=False,
+        )
     except (ArpackNoConvergence, RuntimeError):
         return float("-inf")
     return float(value[0])
@@ -50,7 +55,10 @@ def certify(hessian, smallest_eigenvalue: bool = False) -> StabilityCertificate:
     if hessian.shape[0] == 0:
         return StabilityCertificate(True, "no free DOFs", None)
     _, definite = factor_symmetric(hessian)
-    method = ("sparse LDL^T: all pivots positive" if definite
-              else "sparse LDL^T: a pivot <= 0, Hessian not positive definite")
+    method = (
+        "sparse LDL^T: all pivots positive"
+        if definite
+        else "sparse LDL^T: a pivot <= 0, Hessian not positive definite"
+    )
     lam = _smallest_eigenvalue(hessian) if smallest_eigenvalue else None
     return StabilityCertificate(definite, method, lam)

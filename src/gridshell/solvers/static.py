@@ -25,10 +25,10 @@ class StaticSettings:
 
     The first step in lambda is ``first_step``; a step that converges within ``grow_below``
     Newton iterations makes the next one ``growth`` times longer (up to ``max_step``); a
-    failed one is halved, at most ``max_cuts`` times in a row. The bias acts for ``lambda <= bias_fraction``.
-    Intermediate equilibria are solved to ``path_tolerance_factor`` times the final force
-    tolerance; the final, unbiased one to the full tolerance. A solve that needs more than
-    ``max_total_iterations`` Newton iterations in all gives up (a design that hard is not worth
+    failed one is halved, at most ``max_cuts`` times in a row. The bias acts for ``lambda <=
+    bias_fraction``. Intermediate equilibria are solved to ``path_tolerance_factor`` times the
+    final force tolerance; the final, unbiased one to the full tolerance. A solve that needs more
+    than ``max_total_iterations`` Newton iterations in all gives up (a design that hard is not worth
     a study's time, and the status says so).
     """
 
@@ -52,7 +52,7 @@ class SolveOutcome:
     residual: float
     reason: str
     steps: int
-    snapshots: list = field(default_factory=list)   # (time or lambda, positions (N, 3))
+    snapshots: list = field(default_factory=list)  # (time or lambda, positions (N, 3))
 
 
 def _equilibrium(model, guess: np.ndarray, force, newton: NewtonSettings):
@@ -62,13 +62,19 @@ def _equilibrium(model, guess: np.ndarray, force, newton: NewtonSettings):
     return result, objective.full(result.q)
 
 
-def solve_static(model, q0: np.ndarray, bias_force: np.ndarray, settings: StaticSettings,
-                 newton: NewtonSettings, snapshot_at=()) -> SolveOutcome:
+def solve_static(
+    model,
+    q0: np.ndarray,
+    bias_force: np.ndarray,
+    settings: StaticSettings,
+    newton: NewtonSettings,
+    snapshot_at=(),
+) -> SolveOutcome:
     """Follow equilibria from the flat state ``q0`` to the fully actuated one."""
     targets = sorted(set(float(s) for s in snapshot_at))
     snapshots = [(0.0, model.positions(q0).copy())] if 0.0 in targets else []
     q, q_before = q0.copy(), None
-    if settings.bias_fraction > 0:            # pre-load: bend the flat grid upwards first
+    if settings.bias_fraction > 0:  # pre-load: bend the flat grid upwards first
         preload, q_pre = _equilibrium(model, q, bias_force, newton)
         if preload.converged:
             q = q_pre
@@ -76,43 +82,65 @@ def solve_static(model, q0: np.ndarray, bias_force: np.ndarray, settings: Static
     # equilibria along the path only guide the next step: solve them to a looser tolerance
     loose = replace(newton, force_tol=newton.force_tol * settings.path_tolerance_factor)
     lam, d_lam, cuts, iterations, steps = 0.0, settings.first_step, 0, 0, 0
+    last_d_lam = d_lam  # step that produced q from q_before (read once q_before exists)
     while lam < 1.0:
         d_lam = min(d_lam, 1.0 - lam)
         new_lam = lam + d_lam
         force = bias_force if new_lam <= settings.bias_fraction + 1e-12 else None
         guess = model.with_prescribed(q, new_lam)
-        if q_before is not None:                      # secant predictor for the free DOFs
+        if q_before is not None:  # secant predictor for the free DOFs
             secant = model.dofs.restrict(q) - model.dofs.restrict(q_before)
-            guess = model.dofs.expand(model.dofs.restrict(guess) + secant * (d_lam / last_d_lam),
-                                      guess)
+            guess = model.dofs.expand(
+                model.dofs.restrict(guess) + secant * (d_lam / last_d_lam), guess
+            )
         result, q_new = _equilibrium(model, guess, force, loose)
         iterations += result.iterations
         if result.converged and _flipped(model, q, q_new):
             result = replace(result, converged=False, reason="buckled through to the other side")
         if iterations > settings.max_total_iterations:
-            return SolveOutcome(q, False, iterations, result.residual,
-                                f"gave up at lambda={lam:.4g}: more than "
-                                f"{settings.max_total_iterations} Newton iterations", steps,
-                                snapshots)
+            return SolveOutcome(
+                q,
+                False,
+                iterations,
+                result.residual,
+                f"gave up at lambda={lam:.4g}: more than "
+                f"{settings.max_total_iterations} Newton iterations",
+                steps,
+                snapshots,
+            )
         if not result.converged:
             cuts += 1
             if cuts > settings.max_cuts:
-                return SolveOutcome(q, False, iterations, result.residual,
-                                    f"continuation stalled at lambda={lam:.4g}: {result.reason}",
-                                    steps, snapshots)
+                return SolveOutcome(
+                    q,
+                    False,
+                    iterations,
+                    result.residual,
+                    f"continuation stalled at lambda={lam:.4g}: {result.reason}",
+                    steps,
+                    snapshots,
+                )
             d_lam *= 0.5
             continue
         q_before, q = q, q_new
         last_d_lam, lam, cuts, steps = d_lam, new_lam, 0, steps + 1
         model.commit(q)
-        snapshots += [(t, model.positions(q).copy()) for t in targets
-                      if lam - d_lam < t <= lam + 1e-12]
+        snapshots += [
+            (t, model.positions(q).copy()) for t in targets if lam - d_lam < t <= lam + 1e-12
+        ]
         if result.iterations <= settings.grow_below:
             d_lam = min(settings.growth * d_lam, settings.max_step)
-    final, q = _equilibrium(model, q, None, newton)   # bias off
+    final, q = _equilibrium(model, q, None, newton)  # bias off
     model.commit(q)
-    return SolveOutcome(q, final.converged, iterations + final.iterations, final.residual,
-                        final.reason, steps, snapshots)
+    return SolveOutcome(
+        q,
+        final.converged,
+        iterations + final.iterations,
+        final.residual,
+        final.reason,
+        steps,
+        snapshots,
+    )
 
 
 def solve_from_nearby(model, q_start: np.ndarray, newton: NewtonSettings) -> SolveOutcome:
@@ -121,8 +149,9 @@ def solve_from_nearby(model, q_start: np.ndarray, newton: NewtonSettings) -> Sol
     result, q = _equilibrium(model, model.with_prescribed(q_start, 1.0), None, newton)
     if result.converged:
         model.commit(q)
-    return SolveOutcome(q, result.converged, result.iterations, result.residual,
-                        result.reason, 1, [])
+    return SolveOutcome(
+        q, result.converged, result.iterations, result.residual, result.reason, 1, []
+    )
 
 
 def _flipped(model, q_old: np.ndarray, q_new: np.ndarray) -> bool:
@@ -130,4 +159,3 @@ def _flipped(model, q_old: np.ndarray, q_new: np.ndarray) -> bool:
     z_old = model.positions(q_old)[model.network.free_nodes, 2].mean()
     z_new = model.positions(q_new)[model.network.free_nodes, 2].mean()
     return bool(z_old > 0.0 > z_new or z_old < 0.0 < z_new)
-

@@ -1,8 +1,8 @@
 """Paper Fig. 9 (section 5.1): which joint method reaches the right shell, and how fast.
 
 Scene: a flat circular gridshell of radius 0.5 m with 5 + 5 equally spaced rods (E = 1 GPa,
-r = 1 cm, the default :class:`~gridshell.mechanics.section.Section`) whose ends move at 0.01 m/s onto a
-circle of radius 0.4 m (actuation 0.1 m / 0.01 m/s = 10 s), run for 12 s with the dynamic
+r = 1 cm, the default :class:`~gridshell.mechanics.section.Section`) whose ends move at 0.01 m/s
+onto a circle of radius 0.4 m (actuation 0.1 m / 0.01 m/s = 10 s), run for 12 s with the dynamic
 solver at a FIXED time step (``max_dt_cuts=0``: a failing step is a failure). The grid is
 joint method x k_s (multiples of EI) x dt x discretisation. The shared-node (mapping) method
 has no spring: it runs once per (dt, discretisation) and its result is repeated along k_s.
@@ -14,8 +14,8 @@ decides which branch is followed, not the accuracy of the end state (the shared-
 smallest time step lands within 1e-7 m of it; the dataset shows it). Outcomes:
 
 - *correct*: converged, and the largest node distance (per rod, at equal rest arc length,
-  :func:`gridshell.simulation.comparison.node_distances`) to the reference or to one of its mirror images is
-  at most ``tolerance`` (1 mm);
+  :func:`gridshell.simulation.comparison.node_distances`) to the reference or to one of its mirror
+  images is at most ``tolerance`` (1 mm);
 - *wrong*: converged farther away;
 - *failed*: no convergence, blow-up (explicit springs) or a non-finite state.
 
@@ -30,7 +30,7 @@ import json
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from itertools import repeat
 from multiprocessing import get_context
 from pathlib import Path
@@ -43,27 +43,34 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 import gridshell
-
-from gridshell.simulation.comparison import mirror_node_distances
 from gridshell.design.design import paper_reference
 from gridshell.design.initial_guess import initial_quarter
 from gridshell.design.layout import GridLayout, build_layout
-from gridshell.mechanics.network import RodNetwork, gridshell_network
-from gridshell.reporting.figures import save_figure
 from gridshell.io.datasets import cf_variable, to_json, write_dataset
+from gridshell.mechanics.network import RodNetwork, gridshell_network
 from gridshell.mechanics.section import Section
-from gridshell.simulation.simulate import JOINTS, SimulationResult, SimulationSettings, simulate_network
+from gridshell.reporting.figures import save_figure
+from gridshell.simulation.comparison import mirror_node_distances
+from gridshell.simulation.simulate import (
+    JOINTS,
+    SimulationResult,
+    SimulationSettings,
+    simulate_network,
+)
 from gridshell.solvers.dynamic import DynamicSettings
 
-FOOTPRINT_RADIUS = 0.5      # m
-BOUNDARY_RADIUS = 0.4       # m
+FOOTPRINT_RADIUS = 0.5  # m
+BOUNDARY_RADIUS = 0.4  # m
 RODS_PER_DIRECTION = 5
 METHODS = ("spring-explicit", "spring-implicit", "shared")
-METHOD_LABELS = {"spring-explicit": "explicit spring", "spring-implicit": "implicit spring",
-                 "shared": "mapping (shared node)"}
+METHOD_LABELS = {
+    "spring-explicit": "explicit spring",
+    "spring-implicit": "implicit spring",
+    "shared": "mapping (shared node)",
+}
 OUTCOMES = ("correct", "wrong", "failed")
 CORRECT, WRONG, FAILED = range(3)
-REFERENCE_CUTS = 8          # step halvings allowed in the reference run
+REFERENCE_CUTS = 8  # step halvings allowed in the reference run
 REFERENCE_TOLERANCE_FACTOR = 1e-2
 PAPER = paper_reference()["fig9_solver_comparison"]
 
@@ -92,14 +99,19 @@ class SolverStudy:
         if not (self.spring_stiffness and self.time_steps and self.discretisations):
             raise ValueError("a study needs at least one k_s, time step and discretisation")
         if not (self.tolerance > 0 and self.workers >= 1):
-            raise ValueError(f"need tolerance > 0 and workers >= 1, got {self.tolerance!r}, "
-                             f"{self.workers!r}")
+            raise ValueError(
+                f"need tolerance > 0 and workers >= 1, got {self.tolerance!r}, {self.workers!r}"
+            )
 
     @classmethod
-    def quick(cls, workers: int = 1) -> "SolverStudy":
+    def quick(cls, workers: int = 1) -> SolverStudy:
         """A small subset for tests: one k_s (10 EI), dt = 1e-2 s, 2 nodes per cell."""
-        return cls(spring_stiffness=(10.0,), time_steps=(1e-2,),
-                   discretisations=(("coarse", 2),), workers=workers)
+        return cls(
+            spring_stiffness=(10.0,),
+            time_steps=(1e-2,),
+            discretisations=(("coarse", 2),),
+            workers=workers,
+        )
 
     @property
     def actuation_time(self) -> float:
@@ -133,20 +145,30 @@ def scene_layout() -> GridLayout:
 
 def scene_network(nodes_per_cell: int, method: str) -> RodNetwork:
     """Rod network of the scene for a joint method (spring methods: two nodes per crossing)."""
-    return gridshell_network(scene_layout(), nodes_per_cell,
-                             joint="shared" if method == "shared" else "spring")
+    return gridshell_network(
+        scene_layout(), nodes_per_cell, joint="shared" if method == "shared" else "spring"
+    )
 
 
 def run_settings(run: Run, study: SolverStudy) -> SimulationSettings:
     """Simulation settings of one run: dynamic, fixed time step (halving only for the reference,
     which also gets a tighter force tolerance)."""
-    dynamic = DynamicSettings(dt=run.dt, total_time=study.total_time,
-                              actuation_time=study.actuation_time,
-                              max_dt_cuts=REFERENCE_CUTS if run.reference else 0)
+    dynamic = DynamicSettings(
+        dt=run.dt,
+        total_time=study.total_time,
+        actuation_time=study.actuation_time,
+        max_dt_cuts=REFERENCE_CUTS if run.reference else 0,
+    )
     rtol = study.force_rtol * (REFERENCE_TOLERANCE_FACTOR if run.reference else 1.0)
     spring = {} if run.method == "shared" else {"spring_stiffness": run.k_s}
-    return SimulationSettings(solver="dynamic", joint=run.method, nodes_per_cell=run.nodes_per_cell,
-                              force_rtol=rtol, dynamic=dynamic, **spring)
+    return SimulationSettings(
+        solver="dynamic",
+        joint=run.method,
+        nodes_per_cell=run.nodes_per_cell,
+        force_rtol=rtol,
+        dynamic=dynamic,
+        **spring,
+    )
 
 
 @dataclass(frozen=True)
@@ -161,19 +183,25 @@ class Measured:
 def simulate_run(run: Run, study: SolverStudy) -> Measured:
     """Simulate one run of the grid and measure it."""
     start = time.process_time()
-    result = simulate_network(scene_network(run.nodes_per_cell, run.method),
-                              run_settings(run, study))
+    result = simulate_network(
+        scene_network(run.nodes_per_cell, run.method), run_settings(run, study)
+    )
     return Measured(result, time.process_time() - start)
 
 
 def planned_runs(study: SolverStudy) -> tuple[list[Run], list[Run]]:
     """(references, grid runs); the shared method runs once per (dt, discretisation)."""
-    references = [Run("shared", np.nan, max(study.time_steps), name, k, reference=True)
-                  for name, k in study.discretisations]
-    runs = [Run(method, k_s, dt, name, k)
-            for method in study.methods
-            for k_s in (study.spring_stiffness if method != "shared" else (np.nan,))
-            for dt in study.time_steps for name, k in study.discretisations]
+    references = [
+        Run("shared", np.nan, max(study.time_steps), name, k, reference=True)
+        for name, k in study.discretisations
+    ]
+    runs = [
+        Run(method, k_s, dt, name, k)
+        for method in study.methods
+        for k_s in (study.spring_stiffness if method != "shared" else (np.nan,))
+        for dt in study.time_steps
+        for name, k in study.discretisations
+    ]
     return references, runs
 
 
@@ -181,9 +209,10 @@ def _warm_up() -> None:
     """Load the compiled kernels with two tiny runs, so that no timed run pays for it."""
     dynamic = DynamicSettings(dt=0.01, total_time=0.02, actuation_time=0.02, relax_steps=1)
     for method in ("shared", "spring-implicit"):
-        simulate_network(scene_network(1, method),
-                         SimulationSettings(solver="dynamic", joint=method, nodes_per_cell=1,
-                                            dynamic=dynamic))
+        simulate_network(
+            scene_network(1, method),
+            SimulationSettings(solver="dynamic", joint=method, nodes_per_cell=1, dynamic=dynamic),
+        )
 
 
 def _simulate_all(runs: list[Run], study: SolverStudy) -> list[Measured]:
@@ -194,24 +223,28 @@ def _simulate_all(runs: list[Run], study: SolverStudy) -> list[Measured]:
         _warm_up()
         results = [simulate_run(r, study) for r in ordered]
     else:
-        with ProcessPoolExecutor(study.workers, mp_context=get_context("spawn"),
-                                 initializer=_warm_up) as pool:
+        with ProcessPoolExecutor(
+            study.workers, mp_context=get_context("spawn"), initializer=_warm_up
+        ) as pool:
             results = list(pool.map(simulate_run, ordered, repeat(study)))
     out = [None] * len(runs)
-    for i, result in zip(order, results):
+    for i, result in zip(order, results, strict=True):
         out[i] = result
     return out
 
 
-def shape_distance(network: RodNetwork, positions: np.ndarray,
-                   reference: SimulationResult) -> float:
+def shape_distance(
+    network: RodNetwork, positions: np.ndarray, reference: SimulationResult
+) -> float:
     """Largest node distance (m) from a shape to the reference or its nearest mirror image."""
-    return float(mirror_node_distances(network, positions, reference.network,
-                                       reference.positions).max())
+    return float(
+        mirror_node_distances(network, positions, reference.network, reference.positions).max()
+    )
 
 
-def classify(result: SimulationResult, reference: SimulationResult,
-             tolerance: float) -> tuple[int, float]:
+def classify(
+    result: SimulationResult, reference: SimulationResult, tolerance: float
+) -> tuple[int, float]:
     """(outcome code, max node distance in m; NaN when failed) of a run."""
     if not result.converged or not np.all(np.isfinite(result.positions)):
         return FAILED, np.nan
@@ -228,13 +261,16 @@ def run_solver_study(study: SolverStudy | None = None) -> xr.Dataset:
     start = time.perf_counter()
     references, runs = planned_runs(study)
     measured = _simulate_all(references + runs, study)
-    reference_results = {run.discretisation: m for run, m in zip(references, measured)}
-    for run, ref in zip(references, measured):
+    reference_results = {run.discretisation: m for run, m in zip(references, measured, strict=False)}
+    for run, ref in zip(references, measured, strict=False):
         if not ref.result.converged:
-            raise RuntimeError(f"reference run ({run.discretisation}, dt={run.dt:g} s) did not "
-                               f"converge: {ref.result.reason}")
-    return study_dataset(study, runs, measured[len(references):], reference_results,
-                         time.perf_counter() - start)
+            raise RuntimeError(
+                f"reference run ({run.discretisation}, dt={run.dt:g} s) did not "
+                f"converge: {ref.result.reason}"
+            )
+    return study_dataset(
+        study, runs, measured[len(references) :], reference_results, time.perf_counter() - start
+    )
 
 
 def _grid_index(study: SolverStudy, run: Run) -> list[tuple[int, int, int, int]]:
@@ -242,22 +278,34 @@ def _grid_index(study: SolverStudy, run: Run) -> list[tuple[int, int, int, int]]
     m = study.methods.index(run.method)
     t = study.time_steps.index(run.dt)
     d = [name for name, _ in study.discretisations].index(run.discretisation)
-    ks = range(len(study.spring_stiffness)) if run.method == "shared" \
+    ks = (
+        range(len(study.spring_stiffness))
+        if run.method == "shared"
         else [study.spring_stiffness.index(run.k_s)]
+    )
     return [(m, k, t, d) for k in ks]
 
 
-def study_dataset(study: SolverStudy, runs: list[Run], measured: list[Measured],
-                  references: dict[str, Measured], total_wall_time: float) -> xr.Dataset:
+def study_dataset(
+    study: SolverStudy,
+    runs: list[Run],
+    measured: list[Measured],
+    references: dict[str, Measured],
+    total_wall_time: float,
+) -> xr.Dataset:
     """Dataset over (method, k_s, dt, discretisation): outcome, wall and CPU time, distance,
     DOFs."""
-    shape = (len(study.methods), len(study.spring_stiffness), len(study.time_steps),
-             len(study.discretisations))
+    shape = (
+        len(study.methods),
+        len(study.spring_stiffness),
+        len(study.time_steps),
+        len(study.discretisations),
+    )
     outcome = np.full(shape, FAILED, dtype=np.int8)
     wall, cpu, distance, gap = (np.full(shape, np.nan) for _ in range(4))
     dofs, steps = np.zeros(shape, dtype=np.int64), np.zeros(shape, dtype=np.int64)
     reason = np.full(shape, "", dtype=object)
-    for run, m in zip(runs, measured):
+    for run, m in zip(runs, measured, strict=True):
         result = m.result
         code, dist = classify(result, references[run.discretisation].result, study.tolerance)
         for cell in _grid_index(study, run):
@@ -268,43 +316,88 @@ def study_dataset(study: SolverStudy, runs: list[Run], measured: list[Measured],
     names = [name for name, _ in study.discretisations]
     ref = [references[name] for name in names]
     data = {
-        "outcome": cf_variable(("method", "k_s", "dt", "discretisation"), outcome, "1",
-                        "outcome of the run against the shared-node reference",
-                        flag_values=np.arange(3, dtype=np.int8), flag_meanings=" ".join(OUTCOMES)),
-        "wall_time": cf_variable(("method", "k_s", "dt", "discretisation"), wall, "s",
-                          "wall-clock time of the run (to failure for failed runs)"),
-        "cpu_time": cf_variable(("method", "k_s", "dt", "discretisation"), cpu, "s",
-                         "CPU time of the run's process (to failure for failed runs)"),
-        "max_distance": cf_variable(("method", "k_s", "dt", "discretisation"), distance, "m",
-                             "largest node distance to the reference or its nearest mirror "
-                             "image (NaN: failed run)"),
-        "joint_gap": cf_variable(("method", "k_s", "dt", "discretisation"), gap, "m",
-                          "largest distance between spring-joined nodes at the end"),
-        "dofs": cf_variable(("method", "k_s", "dt", "discretisation"), dofs, "1",
-                     "degrees of freedom of the model"),
-        "steps": cf_variable(("method", "k_s", "dt", "discretisation"), steps, "1",
-                      "time and relaxation steps taken"),
-        "reason": cf_variable(("method", "k_s", "dt", "discretisation"), reason.astype(str), "1",
-                       "solver status message"),
-        "reference_wall_time": cf_variable("discretisation", [r.result.wall_time for r in ref], "s",
-                                    "wall-clock time of the reference run"),
-        "reference_cpu_time": cf_variable("discretisation", [r.cpu_time for r in ref], "s",
-                                   "CPU time of the reference run"),
-        "reference_dofs": cf_variable("discretisation", [r.result.n_dofs for r in ref], "1",
-                               "degrees of freedom of the reference run"),
-        "total_wall_time": cf_variable((), total_wall_time, "s",
-                                "wall-clock time of the whole study, references included"),
-        "total_cpu_time": cf_variable((), sum(m.cpu_time for m in [*measured, *references.values()]),
-                               "s", "CPU time of all runs, references included"),
+        "outcome": cf_variable(
+            ("method", "k_s", "dt", "discretisation"),
+            outcome,
+            "1",
+            "outcome of the run against the shared-node reference",
+            flag_values=np.arange(3, dtype=np.int8),
+            flag_meanings=" ".join(OUTCOMES),
+        ),
+        "wall_time": cf_variable(
+            ("method", "k_s", "dt", "discretisation"),
+            wall,
+            "s",
+            "wall-clock time of the run (to failure for failed runs)",
+        ),
+        "cpu_time": cf_variable(
+            ("method", "k_s", "dt", "discretisation"),
+            cpu,
+            "s",
+            "CPU time of the run's process (to failure for failed runs)",
+        ),
+        "max_distance": cf_variable(
+            ("method", "k_s", "dt", "discretisation"),
+            distance,
+            "m",
+            "largest node distance to the reference or its nearest mirror image (NaN: failed run)",
+        ),
+        "joint_gap": cf_variable(
+            ("method", "k_s", "dt", "discretisation"),
+            gap,
+            "m",
+            "largest distance between spring-joined nodes at the end",
+        ),
+        "dofs": cf_variable(
+            ("method", "k_s", "dt", "discretisation"), dofs, "1", "degrees of freedom of the model"
+        ),
+        "steps": cf_variable(
+            ("method", "k_s", "dt", "discretisation"), steps, "1", "time and relaxation steps taken"
+        ),
+        "reason": cf_variable(
+            ("method", "k_s", "dt", "discretisation"),
+            reason.astype(str),
+            "1",
+            "solver status message",
+        ),
+        "reference_wall_time": cf_variable(
+            "discretisation",
+            [r.result.wall_time for r in ref],
+            "s",
+            "wall-clock time of the reference run",
+        ),
+        "reference_cpu_time": cf_variable(
+            "discretisation", [r.cpu_time for r in ref], "s", "CPU time of the reference run"
+        ),
+        "reference_dofs": cf_variable(
+            "discretisation",
+            [r.result.n_dofs for r in ref],
+            "1",
+            "degrees of freedom of the reference run",
+        ),
+        "total_wall_time": cf_variable(
+            (), total_wall_time, "s", "wall-clock time of the whole study, references included"
+        ),
+        "total_cpu_time": cf_variable(
+            (),
+            sum(m.cpu_time for m in [*measured, *references.values()]),
+            "s",
+            "CPU time of all runs, references included",
+        ),
     }
     coords = {
         "method": cf_variable("method", list(study.methods), "1", "joint method at the crossings"),
-        "k_s": cf_variable("k_s", list(study.spring_stiffness), "1",
-                    "spring constant k_s / EI (k_s = c EI / (1 m)^2 in N, stiffness k_s / 1e-6 m)"),
+        "k_s": cf_variable(
+            "k_s",
+            list(study.spring_stiffness),
+            "1",
+            "spring constant k_s / EI (k_s = c EI / (1 m)^2 in N, stiffness k_s / 1e-6 m)",
+        ),
         "dt": cf_variable("dt", list(study.time_steps), "s", "fixed time step"),
         "discretisation": cf_variable("discretisation", names, "1", "discretisation name"),
-        "nodes_per_cell": cf_variable("discretisation", [k for _, k in study.discretisations], "1",
-                               "edges per grid cell"),
+        "nodes_per_cell": cf_variable(
+            "discretisation", [k for _, k in study.discretisations], "1", "edges per grid cell"
+        ),
     }
     return xr.Dataset(data, coords=coords, attrs=_attrs(study))
 
@@ -313,24 +406,28 @@ def _attrs(study: SolverStudy) -> dict:
     return {
         "Conventions": "CF-1.8",
         "title": "gridshell solver study (paper Fig. 9): joint methods, spring stiffness, "
-                 "time step",
-        "history": f"{datetime.now(timezone.utc).isoformat(timespec='seconds')} "
-                   "gridshell study solvers",
+        "time step",
+        "history": f"{datetime.now(UTC).isoformat(timespec='seconds')} gridshell study solvers",
         "source": f"gridshell {gridshell.__version__}: dynamic solver, centreline model",
-        "scene": to_json({"footprint_radius_m": FOOTPRINT_RADIUS,
-                          "boundary_radius_m": BOUNDARY_RADIUS,
-                          "rods": 2 * RODS_PER_DIRECTION, "section": Section().as_dict(),
-                          "boundary_speed_m_per_s": study.boundary_speed,
-                          "actuation_time_s": study.actuation_time,
-                          "total_time_s": study.total_time}),
+        "scene": to_json(
+            {
+                "footprint_radius_m": FOOTPRINT_RADIUS,
+                "boundary_radius_m": BOUNDARY_RADIUS,
+                "rods": 2 * RODS_PER_DIRECTION,
+                "section": Section().as_dict(),
+                "boundary_speed_m_per_s": study.boundary_speed,
+                "actuation_time_s": study.actuation_time,
+                "total_time_s": study.total_time,
+            }
+        ),
         "study": to_json(asdict(study)),
         "EI": float(min(Section().EI)),
         "EI_units": "N m2",
         "tolerance_m": study.tolerance,
         "classification": "correct: converged and max node distance <= tolerance to the "
-                          "shared-node reference (largest dt, step halving allowed, 100x "
-                          "tighter force tolerance) or one of its mirror images; wrong: "
-                          "converged farther; failed: no convergence, blow-up or NaN",
+        "shared-node reference (largest dt, step halving allowed, 100x "
+        "tighter force tolerance) or one of its mirror images; wrong: "
+        "converged farther; failed: no convergence, blow-up or NaN",
         "shared_method": "no spring: one run per (dt, discretisation), repeated along k_s",
         "paper_reported": json.dumps(PAPER["reported"], sort_keys=True),
     }
@@ -345,14 +442,20 @@ def study_table(ds: xr.Dataset) -> pd.DataFrame:
             for dt in ds.dt.values:
                 for disc in ds.discretisation.values:
                     cell = ds.sel({"method": method, "k_s": k_s, "dt": dt, "discretisation": disc})
-                    rows.append({
-                        "method": method, "k_s/EI": "-" if method == "shared" else f"{k_s:g}",
-                        "dt [s]": f"{dt:g}", "discretisation": str(disc),
-                        "dofs": int(cell.dofs), "outcome": OUTCOMES[int(cell.outcome)],
-                        "wall time [s]": float(cell.wall_time),
-                        "CPU time [s]": float(cell.cpu_time),
-                        "max dist [mm]": 1e3 * float(cell.max_distance),
-                        "joint gap [mm]": 1e3 * float(cell.joint_gap)})
+                    rows.append(
+                        {
+                            "method": method,
+                            "k_s/EI": "-" if method == "shared" else f"{k_s:g}",
+                            "dt [s]": f"{dt:g}",
+                            "discretisation": str(disc),
+                            "dofs": int(cell.dofs),
+                            "outcome": OUTCOMES[int(cell.outcome)],
+                            "wall time [s]": float(cell.wall_time),
+                            "CPU time [s]": float(cell.cpu_time),
+                            "max dist [mm]": 1e3 * float(cell.max_distance),
+                            "joint gap [mm]": 1e3 * float(cell.joint_gap),
+                        }
+                    )
     return pd.DataFrame(rows)
 
 
@@ -362,14 +465,16 @@ def plot_solver_study(ds: xr.Dataset) -> Figure:
     names = list(ds.discretisation.values)
     fig = Figure(figsize=(7.5 * len(names), 4.5), layout="constrained")
     axes = fig.subplots(1, len(names), squeeze=False, sharey=True)[0]
-    for ax, name in zip(axes, names):
+    for ax, name in zip(axes, names, strict=True):
         _plot_panel(ax, ds.sel(discretisation=name))
     axes[0].set_ylabel("wall time [s]")
     colours = _stiffness_colours(ds.k_s.values)
     handles = [Patch(color=c, label=f"k_s = {k:g} EI") for k, c in colours.items()]
-    handles += [Patch(color="0.5", label="mapping (no spring)"),
-                Patch(facecolor="white", edgecolor="black", hatch="///", label="wrong shape"),
-                Line2D([], [], color="red", marker="x", linestyle="none", label="failed (∞)")]
+    handles += [
+        Patch(color="0.5", label="mapping (no spring)"),
+        Patch(facecolor="white", edgecolor="black", hatch="///", label="wrong shape"),
+        Line2D([], [], color="red", marker="x", linestyle="none", label="failed (∞)"),
+    ]
     fig.legend(handles=handles, loc="outside right upper")
     return fig
 
@@ -396,24 +501,32 @@ def _plot_panel(ax, ds: xr.Dataset) -> None:
                     failed_x.append(x)
                 else:
                     times.append(float(cell.wall_time))
-                    ax.bar(x, times[-1], width=0.8, color=colour, edgecolor="black",
-                           hatch="///" if code == WRONG else None)
+                    ax.bar(
+                        x,
+                        times[-1],
+                        width=0.8,
+                        color=colour,
+                        edgecolor="black",
+                        hatch="///" if code == WRONG else None,
+                    )
                 x += 1.0
             ticks.append(0.5 * (first + x - 1.0))
             labels.append(f"{_short_label(method)}\nΔt = {_decade(dt)} s")
-            x += 1.0 if len(stiffness) > 1 else 3.0      # room for the label of a lone bar
+            x += 1.0 if len(stiffness) > 1 else 3.0  # room for the label of a lone bar
     ax.set_yscale("log")
     if times:
         ax.set_ylim(10.0 ** np.floor(np.log10(min(times) / 2)), 8.0 * max(times))
-    top = ax.get_xaxis_transform()             # x in data, y in axes fraction
+    top = ax.get_xaxis_transform()  # x in data, y in axes fraction
     for fx in failed_x:
         ax.plot(fx, 0.9, transform=top, marker="x", color="red", markersize=9)
         ax.text(fx, 0.94, "∞", transform=top, ha="center", color="red")
     ax.set_xticks(ticks, labels, fontsize=8)
     spring = [m for m in ds.method.values if m != "shared"]
-    parts = [f"{int(ds.dofs.sel({'method': m}).max())} DOF {label}"
-             for m, label in ((spring[0] if spring else None, "spring"), ("shared", "mapping"))
-             if m in ds.method.values]
+    parts = [
+        f"{int(ds.dofs.sel({'method': m}).max())} DOF {label}"
+        for m, label in ((spring[0] if spring else None, "spring"), ("shared", "mapping"))
+        if m in ds.method.values
+    ]
     ax.set_title(f"{ds.discretisation.values}: {', '.join(parts)}", fontsize=9)
 
 
@@ -433,5 +546,6 @@ def write_solver_study(ds: xr.Dataset, out_dir) -> list[Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = [write_dataset(ds, out_dir / "solvers.nc")]
-    return paths + save_figure(plot_solver_study(ds),
-                               [out_dir / "solvers.png", out_dir / "solvers.pdf"])
+    return paths + save_figure(
+        plot_solver_study(ds), [out_dir / "solvers.png", out_dir / "solvers.pdf"]
+    )

@@ -11,8 +11,8 @@ from __future__ import annotations
 import ast
 import math
 import numbers
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 import sympy
@@ -71,7 +71,9 @@ def lambdify_stack(exprs, symbols) -> Callable[..., np.ndarray]:
         args = np.broadcast_arrays(*(np.asarray(arg, dtype=float) for arg in args))
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             values = raw(*args)
-        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), args[0].shape) for v in values])
+        return np.stack(
+            [np.broadcast_to(np.asarray(v, dtype=float), args[0].shape) for v in values]
+        )
 
     return evaluate
 
@@ -130,7 +132,11 @@ def _check_constants(text: str, constants: dict[str, float]) -> dict[str, sympy.
             raise _fail(text, f"constant name {name!r} is not an identifier")
         if name in _BUILTIN_NAMES or name in FUNCTIONS:
             raise _fail(text, f"constant name {name!r} is reserved")
-        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, numbers.Real)
+            or not math.isfinite(value)
+        ):
             raise _fail(text, f"constant {name!r} = {value!r} is not a finite number")
         checked[name] = sympy.Float(float(value))
     return checked

@@ -22,10 +22,10 @@ import sympy
 import yaml
 from scipy.spatial import cKDTree
 
-from gridshell.surfaces.formula import X, Y, HeightFormula, lambdify_stack, parse_height_formula
+from gridshell.surfaces.formula import HeightFormula, X, Y, lambdify_stack, parse_height_formula
 
 PAPER_TARGETS = ("hemisphere", "paraboloid", "gaussian", "semi-ellipsoid")
-KINDS = PAPER_TARGETS + ("formula",)
+KINDS = (*PAPER_TARGETS, "formula")
 
 #: Height field of each paper target and the parameters it needs.
 _BUILTIN_FORMULAS = {
@@ -194,7 +194,9 @@ class _ChartProjector:
         x, y = a * xi * m, b * eta * m
         position = [x, y, surface.expr.subs({X: x, Y: y}, simultaneous=True)]
         first = [sympy.diff(c, var) for var in (xi, eta) for c in position]
-        second = [sympy.diff(c, v, w) for v, w in ((xi, xi), (xi, eta), (eta, eta)) for c in position]
+        second = [
+            sympy.diff(c, v, w) for v, w in ((xi, xi), (xi, eta), (eta, eta)) for c in position
+        ]
         self._height, self._a, self._b = height, a, b
         self._position = lambdify_stack(position, (xi, eta))
         self._jet = lambdify_stack(position + first + second, (xi, eta))
@@ -299,7 +301,9 @@ class Target:
         object.__setattr__(self, "a", _positive("a", self.a))
         object.__setattr__(self, "b", _positive("b", self.b))
         if (self.kind == "formula") != (self.formula is not None):
-            raise ValueError(f"target {self.name!r}: a formula is required exactly for kind 'formula'")
+            raise ValueError(
+                f"target {self.name!r}: a formula is required exactly for kind 'formula'"
+            )
         if self.kind != "formula":
             self._check_builtin_axes()
         self._check_surface()
@@ -341,12 +345,17 @@ class Target:
         t = np.linspace(0.0, 2.0 * np.pi, _RIM_SAMPLES, endpoint=False)
         rho = np.linspace(0.0, 1.0, 61)[:-1, None]
         rim_x, rim_y = self.a * np.cos(t), self.b * np.sin(t)
-        in_x, in_y = (self.a * rho * np.cos(t[::6])).ravel(), (self.b * rho * np.sin(t[::6])).ravel()
+        in_x, in_y = (
+            (self.a * rho * np.cos(t[::6])).ravel(),
+            (self.b * rho * np.sin(t[::6])).ravel(),
+        )
         rim, inner = self._values_in_domain(rim_x, rim_y), self._values_in_domain(in_x, in_y)
         for xs, ys, zs in ((rim_x, rim_y, rim), (in_x, in_y, inner)):
             if not np.all(np.isfinite(zs)):
                 i = int(np.argmax(~np.isfinite(zs)))
-                raise ValueError(f"{label}: not finite at (x, y) = ({xs[i]:.6g}, {ys[i]:.6g}): {zs[i]}")
+                raise ValueError(
+                    f"{label}: not finite at (x, y) = ({xs[i]:.6g}, {ys[i]:.6g}): {zs[i]}"
+                )
         scale = float(np.max(np.abs(inner)))
         if scale == 0.0:
             raise ValueError(f"{label}: identically zero over the domain (nothing to build)")
@@ -359,7 +368,8 @@ class Target:
         i = int(np.argmin(inner))
         if inner[i] < -_NEGATIVE_TOLERANCE:
             raise ValueError(
-                f"{label}: negative inside the boundary: f({in_x[i]:.6g}, {in_y[i]:.6g}) = {inner[i]:.6g}"
+                f"{label}: negative inside the boundary: "
+                f"f({in_x[i]:.6g}, {in_y[i]:.6g}) = {inner[i]:.6g}"
             )
 
     # -- surface description -------------------------------------------------
@@ -557,7 +567,9 @@ def _paper_parameters() -> dict[str, dict[str, float]]:
 
 def _builtin_target(name: str, kind: str, params: Mapping[str, float]) -> Target:
     p = dict(params)
-    a, b = (p.get("a_E"), p.get("b_E")) if kind == "semi-ellipsoid" else (p.get("r_F"), p.get("r_F"))
+    a, b = (
+        (p.get("a_E"), p.get("b_E")) if kind == "semi-ellipsoid" else (p.get("r_F"), p.get("r_F"))
+    )
     return Target(name=name, a=a, b=b, params=p, kind=kind)
 
 
@@ -586,7 +598,9 @@ def target_from_config(name: str, spec: Mapping) -> Target:
     if "formula" in spec or spec.get("kind") == "formula":
         return _formula_from_config(name, spec)
     if "kind" not in spec:
-        raise ValueError(f"target {name!r}: spec needs 'kind' ({', '.join(PAPER_TARGETS)}) or 'formula'")
+        raise ValueError(
+            f"target {name!r}: spec needs 'kind' ({', '.join(PAPER_TARGETS)}) or 'formula'"
+        )
     kind = spec["kind"]
     if kind not in PAPER_TARGETS:
         raise ValueError(f"target {name!r}: unknown kind {kind!r} (valid: {', '.join(KINDS)})")
@@ -598,7 +612,8 @@ def target_from_config(name: str, spec: Mapping) -> Target:
     unknown = sorted((set(overrides) | set(nested)) - set(allowed))
     if unknown:
         raise ValueError(
-            f"target {name!r} ({kind}): unknown keys {unknown} (allowed: kind, params, {', '.join(allowed)})"
+            f"target {name!r} ({kind}): unknown keys {unknown} "
+            f"(allowed: kind, params, {', '.join(allowed)})"
         )
     return _builtin_target(name, kind, _paper_parameters()[kind] | dict(nested) | overrides)
 

@@ -112,8 +112,7 @@ def _rotate_onto(v, t1, t2):
     c = dot(t1, t2)
     wv = cross(w, v)
     f = dot(w, v) / (1.0 + c)
-    return (c * v[0] + wv[0] + f * w[0], c * v[1] + wv[1] + f * w[1],
-            c * v[2] + wv[2] + f * w[2])
+    return (c * v[0] + wv[0] + f * w[0], c * v[1] + wv[1] + f * w[1], c * v[2] + wv[2] + f * w[2])
 
 
 @njit(cache=True)
@@ -288,7 +287,7 @@ def binormal_kinematics(e0, e1, t0, t1, l0, l1, gD, J):
     n = cross(e0, e1)
     D = l0 * l1 + dot(e0, e1)
     alpha, beta = 1.0, 1.0
-    if D < HAIRPIN_FLOOR * l0 * l1:
+    if HAIRPIN_FLOOR * l0 * l1 > D:
         alpha, beta = HAIRPIN_FLOOR, 0.0
         D = HAIRPIN_FLOOR * l0 * l1
     for i in range(3):
@@ -332,8 +331,9 @@ def add_binormal_hessian_dot(Hy, c, e0, e1, t0, t1, l0, l1, n, D, gD, alpha, bet
                 hd = alpha * t0[a] * t1[b] + beta * d
             else:
                 hd = alpha * t0[b] * t1[a] + beta * d
-            Hy[yi, j + j // 3] += inv_d2 * (-2.0 * (gi * gD[j] + gD[i] * gj)
-                                             - 2.0 * cn * hd + 4.0 * cn * gD[i] * gD[j] / D)
+            Hy[yi, j + j // 3] += inv_d2 * (
+                -2.0 * (gi * gD[j] + gD[i] * gj) - 2.0 * cn * hd + 4.0 * cn * gD[i] * gD[j] / D
+            )
     add_skew(Hy, 0, 4, -2.0 / D, c)
     add_skew(Hy, 4, 0, 2.0 / D, c)
 

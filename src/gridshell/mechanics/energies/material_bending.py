@@ -27,8 +27,19 @@ be floats (uniform rod) or (s,) arrays (one value per stencil).
 import numpy as np
 from numba import njit
 
-from gridshell.mechanics.energies.frames import (LENGTH_FLOOR, add_binormal_hessian_dot, binormal_kinematics, combo, cross,
-                     dot, edge_vector, per_stencil, stencil_from_edges, unit, vec)
+from gridshell.mechanics.energies.frames import (
+    LENGTH_FLOOR,
+    add_binormal_hessian_dot,
+    binormal_kinematics,
+    combo,
+    cross,
+    dot,
+    edge_vector,
+    per_stencil,
+    stencil_from_edges,
+    unit,
+    vec,
+)
 
 
 @njit(cache=True)
@@ -66,8 +77,27 @@ def _director_block(W, V, kb, J, t, length, j, Hy):
 
 
 @njit(cache=True)
-def _material_bend_local(e0, e1, theta0, theta1, a1_0, a2_0, a1_1, a2_1, voronoi_length,
-                         EI1, EI2, kappa1_bar, kappa2_bar, want_hessian, gy, Hy, gk, gD, J):
+def _material_bend_local(
+    e0,
+    e1,
+    theta0,
+    theta1,
+    a1_0,
+    a2_0,
+    a1_1,
+    a2_1,
+    voronoi_length,
+    EI1,
+    EI2,
+    kappa1_bar,
+    kappa2_bar,
+    want_hessian,
+    gy,
+    Hy,
+    gk,
+    gD,
+    J,
+):
     """Energy [J]; writes gy (8,) and, if asked, Hy (8, 8) in y = [e0, theta0, e1, theta1].
 
     gk (2, 8), gD (6,) and J (3, 6) are scratch arrays.
@@ -95,10 +125,12 @@ def _material_bend_local(e0, e1, theta0, theta1, a1_0, a2_0, a1_1, a2_1, voronoi
     for side in range(2):
         for i in range(3):
             col = 3 * side + i
-            gk[0, 4 * side + i] = 0.5 * (J[0, col] * sum_m2[0] + J[1, col] * sum_m2[1]
-                                         + J[2, col] * sum_m2[2])
-            gk[1, 4 * side + i] = -0.5 * (J[0, col] * sum_m1[0] + J[1, col] * sum_m1[1]
-                                          + J[2, col] * sum_m1[2])
+            gk[0, 4 * side + i] = 0.5 * (
+                J[0, col] * sum_m2[0] + J[1, col] * sum_m2[1] + J[2, col] * sum_m2[2]
+            )
+            gk[1, 4 * side + i] = -0.5 * (
+                J[0, col] * sum_m1[0] + J[1, col] * sum_m1[1] + J[2, col] * sum_m1[2]
+            )
     gk[0, 3] = -0.5 * dot(m1_0, kb)
     gk[0, 7] = -0.5 * dot(m1_1, kb)
     gk[1, 3] = -0.5 * dot(m2_0, kb)
@@ -120,8 +152,9 @@ def _material_bend_local(e0, e1, theta0, theta1, a1_0, a2_0, a1_1, a2_1, voronoi
     W1 = combo(0.5 * w1, m2_1, -0.5 * w2, m1_1)
     V0 = combo(-0.5 * w1, m1_0, -0.5 * w2, m2_0)
     V1 = combo(-0.5 * w1, m1_1, -0.5 * w2, m2_1)
-    add_binormal_hessian_dot(Hy, combo(1.0, W0, 1.0, W1), e0, e1, t0, t1, l0, l1, n, D, gD,
-                             alpha, beta)
+    add_binormal_hessian_dot(
+        Hy, combo(1.0, W0, 1.0, W1), e0, e1, t0, t1, l0, l1, n, D, gD, alpha, beta
+    )
     _director_block(W0, V0, kb, J, t0, l0, 0, Hy)
     _director_block(W1, V1, kb, J, t1, l1, 1, Hy)
     return energy
@@ -134,8 +167,22 @@ def _scratch():
 
 
 @njit(cache=True)
-def material_bend_element(x0, x1, x2, theta0, theta1, a1_0, a2_0, a1_1, a2_1, voronoi_length,
-                          EI1, EI2, kappa1_bar, kappa2_bar):
+def material_bend_element(
+    x0,
+    x1,
+    x2,
+    theta0,
+    theta1,
+    a1_0,
+    a2_0,
+    a1_1,
+    a2_1,
+    voronoi_length,
+    EI1,
+    EI2,
+    kappa1_bar,
+    kappa2_bar,
+):
     """Material bending energy [J], gradient (11,) and Hessian (11, 11) at node x1.
 
     x0, x1, x2: (3,) positions [m]; theta0, theta1: twist angles [rad] of edges x0->x1 and
@@ -144,9 +191,27 @@ def material_bend_element(x0, x1, x2, theta0, theta1, a1_0, a2_0, a1_1, a2_1, vo
     EI1, EI2: bending stiffnesses [N m^2]; kappa1_bar, kappa2_bar: rest material curvatures.
     """
     gy, Hy, gk, gD, J = _scratch()
-    energy = _material_bend_local(combo(1.0, x1, -1.0, x0), combo(1.0, x2, -1.0, x1), theta0,
-                                  theta1, a1_0, a2_0, a1_1, a2_1, voronoi_length, EI1, EI2,
-                                  kappa1_bar, kappa2_bar, True, gy, Hy, gk, gD, J)
+    energy = _material_bend_local(
+        combo(1.0, x1, -1.0, x0),
+        combo(1.0, x2, -1.0, x1),
+        theta0,
+        theta1,
+        a1_0,
+        a2_0,
+        a1_1,
+        a2_1,
+        voronoi_length,
+        EI1,
+        EI2,
+        kappa1_bar,
+        kappa2_bar,
+        True,
+        gy,
+        Hy,
+        gk,
+        gD,
+        J,
+    )
     g = np.empty(11)
     H = np.empty((11, 11))
     stencil_from_edges(gy, Hy, g, H, True)
@@ -154,8 +219,9 @@ def material_bend_element(x0, x1, x2, theta0, theta1, a1_0, a2_0, a1_1, a2_1, vo
 
 
 @njit(cache=True)
-def material_bend_batch(X, theta, triplets, edge_pairs, A1, A2, voronoi, EI1, EI2, kappa_bar,
-                        want_hessian):
+def material_bend_batch(
+    X, theta, triplets, edge_pairs, A1, A2, voronoi, EI1, EI2, kappa_bar, want_hessian
+):
     """Material bending of all stencils: (energy [J], grads (s, 11), hessians (s, 11, 11)).
 
     X: (N, 3) positions [m]; theta: (m,) edge twist angles [rad]; triplets: (s, 3) node
@@ -175,10 +241,26 @@ def material_bend_batch(X, theta, triplets, edge_pairs, A1, A2, voronoi, EI1, EI
         p, q, r = triplets[k, 0], triplets[k, 1], triplets[k, 2]
         i, j = edge_pairs[k, 0], edge_pairs[k, 1]
         energy += _material_bend_local(
-            edge_vector(X, p, q), edge_vector(X, q, r), theta[i], theta[j], vec(A1[i]),
-            vec(A2[i]), vec(A1[j]), vec(A2[j]), voronoi[k], per_stencil(EI1, k),
-            per_stencil(EI2, k), kappa_bar[k, 0], kappa_bar[k, 1], want_hessian, gy, Hy, gk,
-            gD, J)
+            edge_vector(X, p, q),
+            edge_vector(X, q, r),
+            theta[i],
+            theta[j],
+            vec(A1[i]),
+            vec(A2[i]),
+            vec(A1[j]),
+            vec(A2[j]),
+            voronoi[k],
+            per_stencil(EI1, k),
+            per_stencil(EI2, k),
+            kappa_bar[k, 0],
+            kappa_bar[k, 1],
+            want_hessian,
+            gy,
+            Hy,
+            gk,
+            gD,
+            J,
+        )
         if want_hessian:
             stencil_from_edges(gy, Hy, grads[k], hessians[k], True)
         else:

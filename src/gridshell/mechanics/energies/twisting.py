@@ -32,13 +32,25 @@ float (uniform rod) or an (s,) array (one value per stencil).
 import numpy as np
 from numba import njit
 
-from gridshell.mechanics.energies.frames import (HAIRPIN_FLOOR, LENGTH_FLOOR, add_skew, combo, cross, dot, edge_vector,
-                     per_stencil, scaled, stencil_from_edges, unit)
+from gridshell.mechanics.energies.frames import (
+    HAIRPIN_FLOOR,
+    LENGTH_FLOOR,
+    add_skew,
+    combo,
+    cross,
+    dot,
+    edge_vector,
+    per_stencil,
+    scaled,
+    stencil_from_edges,
+    unit,
+)
 
 
 @njit(cache=True)
-def _twist_local(e0, e1, theta0, theta1, ref_twist, voronoi_length, GJ, twist_bar, want_hessian,
-                 gy, Hy, gm):
+def _twist_local(
+    e0, e1, theta0, theta1, ref_twist, voronoi_length, GJ, twist_bar, want_hessian, gy, Hy, gm
+):
     """Energy [J]; writes gy (8,) and, if asked, Hy (8, 8) in y = [e0, theta0, e1, theta1].
 
     gm (8,) is scratch (it receives the gradient of the twist tau).
@@ -93,8 +105,20 @@ def twist_element(x0, x1, x2, theta0, theta1, ref_twist, voronoi_length, GJ, twi
     Voronoi length [m]; GJ: torsional stiffness [N m^2]; twist_bar: rest twist [rad].
     """
     gy, Hy, gm = np.empty(8), np.empty((8, 8)), np.empty(8)
-    energy = _twist_local(combo(1.0, x1, -1.0, x0), combo(1.0, x2, -1.0, x1), theta0, theta1,
-                          ref_twist, voronoi_length, GJ, twist_bar, True, gy, Hy, gm)
+    energy = _twist_local(
+        combo(1.0, x1, -1.0, x0),
+        combo(1.0, x2, -1.0, x1),
+        theta0,
+        theta1,
+        ref_twist,
+        voronoi_length,
+        GJ,
+        twist_bar,
+        True,
+        gy,
+        Hy,
+        gm,
+    )
     g = np.empty(11)
     H = np.empty((11, 11))
     stencil_from_edges(gy, Hy, g, H, True)
@@ -110,8 +134,8 @@ def twist_batch(X, theta, triplets, edge_pairs, ref_twist, voronoi, GJ, twist_ba
     triplet[1] -> triplet[2]; ref_twist: (s,) reference twists [rad] on the current frames;
     voronoi: (s,) rest Voronoi lengths [m]; GJ: float or (s,) [N m^2]; twist_bar: (s,) rest
     twists [rad]. Row k is ordered [x_a, theta_i, x_b, theta_j, x_c] as in
-    :func:`gridshell.mechanics.energies.material_bending.material_bend_batch`. With want_hessian False,
-    hessians has shape (0, 11, 11).
+    :func:`gridshell.mechanics.energies.material_bending.material_bend_batch`. With want_hessian
+    False, hessians has shape (0, 11, 11).
     """
     s = triplets.shape[0]
     grads = np.empty((s, 11))
@@ -121,9 +145,20 @@ def twist_batch(X, theta, triplets, edge_pairs, ref_twist, voronoi, GJ, twist_ba
     for k in range(s):
         p, q, r = triplets[k, 0], triplets[k, 1], triplets[k, 2]
         i, j = edge_pairs[k, 0], edge_pairs[k, 1]
-        energy += _twist_local(edge_vector(X, p, q), edge_vector(X, q, r), theta[i], theta[j],
-                               ref_twist[k], voronoi[k], per_stencil(GJ, k), twist_bar[k],
-                               want_hessian, gy, Hy, gm)
+        energy += _twist_local(
+            edge_vector(X, p, q),
+            edge_vector(X, q, r),
+            theta[i],
+            theta[j],
+            ref_twist[k],
+            voronoi[k],
+            per_stencil(GJ, k),
+            twist_bar[k],
+            want_hessian,
+            gy,
+            Hy,
+            gm,
+        )
         if want_hessian:
             stencil_from_edges(gy, Hy, grads[k], hessians[k], True)
         else:
