@@ -1,7 +1,7 @@
 """Table 2 designs re-simulated: a regression fixture, printed next to the paper's values.
 
 Regenerate the fixture after a deliberate change of the model or its defaults with
-``GRIDSHELL_REGENERATE=1 python -m pytest tests/test_table2.py`` and explain the change.
+``GRIDSHELL_REGENERATE=1 python -m pytest tests/validation/test_table2.py`` and explain the change.
 """
 
 import json
@@ -14,7 +14,7 @@ import pytest
 from gridshell.design.design import paper_design, paper_reference
 from gridshell.simulation.simulate import simulate
 
-FIXTURE = Path(__file__).parent / "data" / "table2.json"
+FIXTURE = Path(__file__).parents[1] / "data" / "table2.json"
 CASES = [
     ("hemisphere", "polar"),
     ("paraboloid", "polar"),

@@ -9,8 +9,8 @@ for stiff ones (README, joint-method study); at k_s = 10 and 100 EI it blows up 
 steps, and the suite checks only that it says so cleanly. Measured non-convergence of a claimed
 combination is listed in ``Case.known_failures`` with its reason.
 
-Quick part: ``pytest tests/test_stability_suite.py``; everything:
-``pytest -m slow tests/test_stability_suite.py`` (dynamic runs, 26 rods on the slower paths).
+Quick part: ``pytest tests/validation/test_stability_suite.py``; everything:
+``pytest -m slow tests/validation/test_stability_suite.py`` (dynamic runs, 26 rods on the slower paths).
 """
 
 from __future__ import annotations

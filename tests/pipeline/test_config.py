@@ -7,7 +7,7 @@ from snakemake.utils import validate
 
 from gridshell.pipeline import study
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 CONFIG = {
     "targets": {
