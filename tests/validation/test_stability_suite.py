@@ -10,7 +10,8 @@ steps, and the suite checks only that it says so cleanly. Measured non-convergen
 combination is listed in ``Case.known_failures`` with its reason.
 
 Quick part: ``pytest tests/validation/test_stability_suite.py``; everything:
-``pytest -m slow tests/validation/test_stability_suite.py`` (dynamic runs, 26 rods on the slower paths).
+``pytest -m slow tests/validation/test_stability_suite.py`` (dynamic runs, 26 rods on the slower
+paths).
 """
 
 from __future__ import annotations

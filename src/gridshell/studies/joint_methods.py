@@ -261,8 +261,11 @@ def run_solver_study(study: SolverStudy | None = None) -> xr.Dataset:
     start = time.perf_counter()
     references, runs = planned_runs(study)
     measured = _simulate_all(references + runs, study)
-    reference_results = {run.discretisation: m for run, m in zip(references, measured, strict=False)}
-    for run, ref in zip(references, measured, strict=False):
+    reference_measured = measured[: len(references)]
+    reference_results = {
+        run.discretisation: m for run, m in zip(references, reference_measured, strict=True)
+    }
+    for run, ref in zip(references, reference_measured, strict=True):
         if not ref.result.converged:
             raise RuntimeError(
                 f"reference run ({run.discretisation}, dt={run.dt:g} s) did not "
