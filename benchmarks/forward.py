@@ -8,6 +8,8 @@ the symmetry reduction the static solver uses (the floor a Newton iteration cann
 the speed ratio static/dynamic at equal resolution, measured side by side in this run.
 
     python benchmarks/forward.py [--repeats 7] [--dynamic-repeats 3] [--out results/benchmarks]
+
+writes forward.csv, forward.md and forward_summary.md (the speed ratio) into --out.
 """
 
 import os
@@ -108,8 +110,10 @@ def main(argv=None):
     table = run(args.repeats, args.dynamic_repeats)
     args.out.mkdir(parents=True, exist_ok=True)
     table.to_csv(args.out / "forward.csv", index=False)
+    markdown = table.to_markdown(index=False, floatfmt=".4g")
+    (args.out / "forward.md").write_text(markdown + "\n", encoding="utf-8")
     print()
-    print(table.to_markdown(index=False, floatfmt=".4g"))
+    print(markdown)
     static = table[(table.solver == "static") & (table.model == "centreline")]
     good = static[static.max_error_mm <= 1.0].sort_values("median_ms").iloc[0]
     dynamic = table[
@@ -117,6 +121,25 @@ def main(argv=None):
         & (table.model == "centreline")
         & (table.nodes_per_cell == good.nodes_per_cell)
     ].iloc[0]
+    summary = pd.DataFrame(
+        [
+            {
+                "setting": "static centreline, cheapest at <= 1 mm",
+                "nodes_per_cell": good.nodes_per_cell,
+                "median_ms": good.median_ms,
+                "max_error_mm": good.max_error_mm,
+            },
+            {
+                "setting": "dynamic centreline (paper protocol), same K",
+                "nodes_per_cell": dynamic.nodes_per_cell,
+                "median_ms": dynamic.median_ms,
+                "max_error_mm": dynamic.max_error_mm,
+            },
+        ]
+    ).assign(speed_ratio=lambda t: dynamic.median_ms / t.median_ms)
+    (args.out / "forward_summary.md").write_text(
+        summary.to_markdown(index=False, floatfmt=".4g") + "\n", encoding="utf-8"
+    )
     print(
         f"\nstatic centreline at <= 1 mm error: K = {good.nodes_per_cell}, "
         f"{good.median_ms:.1f} ms (target <= 20 ms), error {good.max_error_mm:.3f} mm"

@@ -123,9 +123,13 @@ def _paper_table2(args, settings: SimulationSettings) -> int:
         rows.append(_table2_row(ds, float(reported[name]["final"])))
         if out_dir:
             write_dataset(ds, out_dir / f"{name}.nc")
-    print(pd.DataFrame(rows).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    table = pd.DataFrame(rows)
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     if out_dir:
-        print(f"wrote {len(rows)} datasets to {out_dir}")
+        (out_dir / "table2.md").write_text(
+            table.to_markdown(index=False, floatfmt=".4g") + "\n", encoding="utf-8"
+        )
+        print(f"wrote {len(rows)} datasets and table2.md to {out_dir}")
     return 0
 
 
@@ -203,7 +207,9 @@ def _add_simulate(subparsers) -> None:
         "for a leading minus); default: area-based initial guess",
     )
     p.add_argument("--out", help="netCDF file for the result dataset")
-    p.add_argument("--out-dir", help="with --paper-table2: folder for one netCDF per design")
+    p.add_argument(
+        "--out-dir", help="with --paper-table2: folder for one netCDF per design and table2.md"
+    )
     p.add_argument("--solver", choices=SOLVERS, default=SimulationSettings.solver)
     p.add_argument("--model", choices=MODELS, default=SimulationSettings.model)
     p.add_argument(
