@@ -5,7 +5,7 @@ from pathlib import Path
 import yaml
 from snakemake.utils import validate
 
-from gridshell.pipeline import study
+from gridshell import pipeline
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -33,16 +33,19 @@ CONFIG = {
 
 
 def test_rod_count_overrides_merge_after_the_target_overrides():
-    assert study.search(CONFIG, "g", 10)["fitness"] == {"nodes_per_cell": 4, "strain_limit": 0.01}
-    big = study.search(CONFIG, "g", 26)
+    assert pipeline.search(CONFIG, "g", 10)["fitness"] == {
+        "nodes_per_cell": 4,
+        "strain_limit": 0.01,
+    }
+    big = pipeline.search(CONFIG, "g", 26)
     assert big["fitness"] == {"nodes_per_cell": 2, "strain_limit": 0.01}
     assert big["cmaes"] == {"max_evaluations": 9} and big["refine"] is True
-    assert study.search(CONFIG, "h", 10)["fitness"]["nodes_per_cell"] == 8
+    assert pipeline.search(CONFIG, "h", 10)["fitness"]["nodes_per_cell"] == 8
 
 
 def test_table2_designs_only_for_paper_targets_with_the_paper_parameters():
     config = dict(CONFIG, run_targets=None)
-    assert study.table2_targets(config) == ["g"]  # "h" changes r_F
+    assert pipeline.table2_targets(config) == ["g"]  # "h" changes r_F
 
 
 def test_default_config_lets_cmaes_rank_infeasible_designs():
@@ -51,4 +54,4 @@ def test_default_config_lets_cmaes_rank_infeasible_designs():
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     validate(config, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
     for rods in config["targets"]["gaussian"]["rods"]:
-        assert study.fitness_settings(study.search(config, "gaussian", rods)).graded is None
+        assert pipeline.fitness_settings(pipeline.search(config, "gaussian", rods)).graded is None

@@ -1,13 +1,14 @@
 # Config checks and the lists of outputs derived from the config.
 
-from gridshell.pipeline import study
+from gridshell import pipeline
+from gridshell.io.datasets import to_json
 
 try:
-    study.check_config(config)
-except study.ConfigError as exc:
+    pipeline.check_config(config)
+except pipeline.ConfigError as exc:
     raise WorkflowError(str(exc)) from None
 
-RUNS = study.runs(config)
+RUNS = pipeline.runs(config)
 RESULTS = "results"
 FIGURE_KINDS = ["fitness", "footprint", "shell", "profiles", "snapshots"]
 
@@ -22,24 +23,24 @@ wildcard_constraints:
 
 def find_run(wildcards):
     """The configured run of these wildcards."""
-    return study.Run(
+    return pipeline.Run(
         wildcards.target, int(wildcards.rods), wildcards.optimizer, int(wildcards.seed)
     )
 
 
 def run_params(wildcards):
-    return study.run_params(config, find_run(wildcards))
+    return pipeline.run_params(config, find_run(wildcards))
 
 
 def surface_params(wildcards):
-    return study.to_json(config["targets"][wildcards.target]["surface"])
+    return to_json(config["targets"][wildcards.target]["surface"])
 
 
 def initial_params(wildcards):
-    return study.to_json(
+    return to_json(
         {
             "surface": config["targets"][wildcards.target]["surface"],
-            "fitness": study.search(config, wildcards.target, int(wildcards.rods))[
+            "fitness": pipeline.search(config, wildcards.target, int(wildcards.rods))[
                 "fitness"
             ],
         }
@@ -48,16 +49,16 @@ def initial_params(wildcards):
 
 def table2_params(wildcards):
     """What the re-simulation and checks of a Table 2 design depend on (10 rods)."""
-    return study.to_json(
+    return to_json(
         {
             "surface": config["targets"][wildcards.target]["surface"],
-            "fitness": study.search(config, wildcards.target, 10)["fitness"],
+            "fitness": pipeline.search(config, wildcards.target, 10)["fitness"],
         }
     )
 
 
 def search_threads(wildcards):
-    return study.search(config, wildcards.target, int(wildcards.rods))["threads"]
+    return pipeline.search(config, wildcards.target, int(wildcards.rods))["threads"]
 
 
 def stems():

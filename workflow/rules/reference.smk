@@ -16,7 +16,7 @@ rule reference_simulation:
         mem_mb=2000,
     params:
         surface=surface_params,
-        reference=study.to_json(config["reference"]),
+        reference=to_json(config["reference"]),
     script:
         "../scripts/reference_simulation.py"
 
@@ -37,6 +37,6 @@ rule table2_reference:
         mem_mb=2000,
     params:
         checks=table2_params,
-        reference=study.to_json(config["reference"]),
+        reference=to_json(config["reference"]),
     script:
         "../scripts/table2_reference.py"

@@ -6,7 +6,7 @@ rule tables:
         initials=sorted({f"{RESULTS}/initial/{r.target}_{r.rods}.nc" for r in RUNS}),
         table2=expand(
             f"{RESULTS}/reference/table2_{{target}}.nc",
-            target=study.table2_targets(config),
+            target=pipeline.table2_targets(config),
         ),
     output:
         table2_csv=report(

@@ -2,9 +2,9 @@
 
 from pathlib import Path
 
-from gridshell.pipeline import study
+from gridshell import pipeline
 from gridshell.studies.accuracy import AccuracyStudy, run_accuracy_study, write_accuracy_study
 
-with study.logged(snakemake.log[0]):
+with pipeline.job_log(snakemake.log[0]) as log:
     settings = AccuracyStudy.quick() if snakemake.params.mode == "quick" else AccuracyStudy()
     write_accuracy_study(run_accuracy_study(settings), Path(snakemake.output.dataset).parent)

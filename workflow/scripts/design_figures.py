@@ -1,10 +1,10 @@
 """Per-design figures: fitness history, footprint, shell, rod profiles, buckling sequence."""
 
+from gridshell import pipeline
 from gridshell.io.datasets import read_dataset
-from gridshell.pipeline import study
 from gridshell.reporting import figures
 
-with study.logged(snakemake.log[0]):
+with pipeline.job_log(snakemake.log[0]) as log:
     out = snakemake.output
     reference = read_dataset(snakemake.input.reference)
     figures.fitness_history(

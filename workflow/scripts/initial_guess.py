@@ -1,10 +1,10 @@
 """Simulate the area-based initial chromosome of one target and rod count."""
 
+from gridshell import pipeline
 from gridshell.io.datasets import write_dataset
-from gridshell.pipeline import study
 
-with study.logged(snakemake.log[0]):
+with pipeline.job_log(snakemake.log[0]) as log:
     w = snakemake.wildcards
-    ds = study.initial_dataset(snakemake.config, w.target, int(w.rods))
+    ds = pipeline.initial_dataset(snakemake.config, w.target, int(w.rods))
     write_dataset(ds, snakemake.output[0])
-    print(f"initial fitness (eq. 22): {float(ds.fitness):.4g}")
+    log.info(f"initial fitness (eq. 22): {float(ds.fitness):.4g}")

@@ -1,10 +1,10 @@
 """Best fitness against forward simulations for every optimizer run."""
 
+from gridshell import pipeline
 from gridshell.io.datasets import read_dataset
-from gridshell.pipeline import study
 from gridshell.reporting import figures
 
-with study.logged(snakemake.log[0]):
+with pipeline.job_log(snakemake.log[0]) as log:
     figures.optimizer_comparison(
         [read_dataset(p) for p in snakemake.input], [snakemake.output.png, snakemake.output.pdf]
     )

@@ -1,11 +1,11 @@
 """Re-simulate the final design of one run at reference fidelity, with snapshots."""
 
+from gridshell import pipeline
 from gridshell.io.datasets import read_dataset, result_summary, write_dataset
-from gridshell.pipeline import study
 
-with study.logged(snakemake.log[0]):
+with pipeline.job_log(snakemake.log[0]) as log:
     w = snakemake.wildcards
-    run = study.Run(w.target, int(w.rods), w.optimizer, int(w.seed))
-    ds = study.reference_dataset(snakemake.config, run, read_dataset(snakemake.input.history))
+    run = pipeline.Run(w.target, int(w.rods), w.optimizer, int(w.seed))
+    ds = pipeline.reference_dataset(snakemake.config, run, read_dataset(snakemake.input.history))
     write_dataset(ds, snakemake.output[0])
-    print(result_summary(ds))
+    log.info(result_summary(ds))

@@ -2,12 +2,12 @@
 
 from pathlib import Path
 
-from gridshell.pipeline import study
+from gridshell import pipeline
 from gridshell.studies.joint_methods import SolverStudy, run_solver_study, write_solver_study
 
 # Workers are spawned processes that import this script again (see inverse_design.py).
 if __name__ == "__main__":
-    with study.logged(snakemake.log[0]):
+    with pipeline.job_log(snakemake.log[0]) as log:
         workers = snakemake.threads
         settings = (
             SolverStudy.quick(workers)

@@ -1,10 +1,10 @@
 """Re-simulate the paper's Table 2 design of one paper target at reference fidelity."""
 
+from gridshell import pipeline
 from gridshell.io.datasets import result_summary, write_dataset
-from gridshell.pipeline import study
 
-with study.logged(snakemake.log[0]):
-    ds = study.table2_dataset(snakemake.config, snakemake.wildcards.target)
+with pipeline.job_log(snakemake.log[0]) as log:
+    ds = pipeline.table2_dataset(snakemake.config, snakemake.wildcards.target)
     write_dataset(ds, snakemake.output[0])
-    print(result_summary(ds))
-    print(f"fitness check: {ds.attrs['fitness_check']}")
+    log.info(result_summary(ds))
+    log.info(f"fitness check: {ds.attrs['fitness_check']}")

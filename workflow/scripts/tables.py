@@ -1,10 +1,10 @@
 """Table 2 (best genes) and the summary of every run."""
 
+from gridshell import pipeline
 from gridshell.io.datasets import read_dataset
-from gridshell.pipeline import study
 from gridshell.reporting import tables
 
-with study.logged(snakemake.log[0]):
+with pipeline.job_log(snakemake.log[0]) as log:
     inp, out = snakemake.input, snakemake.output
     references = [read_dataset(p) for p in inp.references]
     tables.write_table(tables.table2(references), out.table2_csv, out.table2_md, index=True)
@@ -15,4 +15,4 @@ with study.logged(snakemake.log[0]):
         [read_dataset(p) for p in inp.table2],
     )
     tables.write_table(summary, out.summary_csv, out.summary_md)
-    print(summary.to_string())
+    log.info(summary.to_string())

@@ -1,38 +1,28 @@
-"""A study as configured for the pipeline: targets × rod counts × optimizers × seeds.
+"""The study as configured for the pipeline: targets × rod counts × optimizers × seeds.
 
 The Snakemake workflow (``Snakefile``, ``workflow/``) validates its config against
 ``workflow/schemas/config.schema.yaml`` and then calls :func:`check_config`, which builds every
 target and settings object once so that a bad formula, rod count or setting stops the run
-before any job starts, naming the config key. Workflow scripts turn the same config into
-library objects with the functions below; ``config/README.md`` explains every key.
+before any job starts, naming the config key. The functions below turn the same config into
+library objects; ``config/README.md`` explains every key.
 """
 
 from __future__ import annotations
 
-import contextlib
 import copy
-import hashlib
-import os
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
-from pathlib import Path
-
-import numpy as np
-import xarray as xr
+from dataclasses import dataclass
 
 from gridshell.design.constraints import ConstraintSettings
-from gridshell.design.design import Design, paper_design
 from gridshell.design.genes import rods_per_direction
-from gridshell.design.initial_guess import initial_genes
-from gridshell.io.datasets import simulation_dataset, to_json
+from gridshell.io.datasets import to_json
 from gridshell.optimize.cmaes import CMAESSettings
-from gridshell.optimize.evaluation import FitnessSettings, check_design, check_result
+from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
-from gridshell.optimize.history import best_path
 from gridshell.optimize.refine import RefineSettings
-from gridshell.optimize.run import OPTIMIZERS, DesignOutcome, run_design
-from gridshell.simulation.simulate import SimulationSettings, simulate
-from gridshell.surfaces.targets import PAPER_TARGETS, Target, paper_target, target_from_config
+from gridshell.optimize.run import OPTIMIZERS
+from gridshell.simulation.simulate import SimulationSettings
+from gridshell.surfaces import PAPER_TARGETS, Target, paper_target, target_from_config
 
 
 class ConfigError(ValueError):
@@ -212,88 +202,6 @@ def run_params(config: Mapping, run: Run) -> str:
     )
 
 
-def partial_history(folder, run: Run, params: str) -> Path:
-    """Working history of ``run`` with settings ``params``: kept outside the declared outputs
-    so that an interrupted job (whose outputs Snakemake deletes) resumes from it."""
-    digest = hashlib.sha256(params.encode()).hexdigest()[:12]
-    return Path(folder) / f"{run.stem}-{digest}.nc"
-
-
-def design_run(
-    config: Mapping, run: Run, history_out, partial_dir, workers: int, progress=None
-) -> DesignOutcome:
-    """Inverse design of ``run``: resumes its partial history if one exists, then moves the
-    history and the final design's dataset to ``history_out`` and its ``best_path``."""
-    s = search(config, run.target, run.rods)
-    work = partial_history(partial_dir, run, run_params(config, run))
-    work.parent.mkdir(parents=True, exist_ok=True)
-    outcome = run_design(
-        target(config, run.target),
-        run.n,
-        run.optimizer,
-        seed=run.seed,
-        workers=workers,
-        out=work,
-        refine=s["refine"],
-        ga_settings=ga_settings(s),
-        cmaes_settings=cmaes_settings(s),
-        fitness_settings=fitness_settings(s),
-        progress=progress,
-        refine_settings=refine_settings(s),
-    )
-    os.replace(best_path(work), best_path(history_out))
-    os.replace(work, history_out)
-    return outcome
-
-
-def initial_dataset(config: Mapping, name: str, rods: int) -> xr.Dataset:
-    """Simulation dataset of the area-based initial chromosome (eqs. 19-20) of target
-    ``name`` with ``rods`` rods, at search fidelity."""
-    t, fitness = target(config, name), fitness_settings(search(config, name, rods))
-    n = rods_per_direction(rods)
-    design = Design(
-        t, n, initial_genes(t, n, fitness.final_angle_reading), fitness.final_angle_reading
-    )
-    ds = simulation_dataset(simulate(design, fitness.simulation), design, fitness.simulation)
-    ds.attrs["role"] = "initial guess (eqs. 19-20)"
-    return ds
-
-
-def _verdict(design: Design, result, fitness: FitnessSettings) -> str:
-    """The search's Fig. 8 verdict on a simulated design: "ok" or the first failed check."""
-    rejected = check_design(design, fitness)
-    return (rejected or check_result(result, fitness)).reason
-
-
-def _checked_simulation(design: Design, config: Mapping, name: str) -> xr.Dataset:
-    """``design`` simulated at reference fidelity; attribute ``fitness_check`` holds the
-    verdict of the search's Fig. 8 checks at that fidelity."""
-    fitness = fitness_settings(search(config, name, 2 * design.n))
-    settings = reference_settings(config)
-    result = simulate(design, settings)
-    ds = simulation_dataset(result, design, settings)
-    ds.attrs["fitness_check"] = _verdict(design, result, replace(fitness, simulation=settings))
-    return ds
-
-
-def reference_dataset(config: Mapping, run: Run, history: xr.Dataset) -> xr.Dataset:
-    """Re-simulation of the final design of ``history`` at reference fidelity
-    (``config["reference"]``), with the run's identity in the attributes."""
-    fitness = fitness_settings(search(config, run.target, run.rods))
-    design = Design(
-        target(config, run.target), run.n, history.final_genes.values, fitness.final_angle_reading
-    )
-    ds = _checked_simulation(design, config, run.target)
-    ds.attrs |= {
-        "role": "final design at reference fidelity",
-        "optimizer": run.optimizer,
-        "seed": np.int64(run.seed),
-        "search_fitness": float(history.final_fitness),
-        "search_settings": run_params(config, run),
-    }
-    return ds
-
-
 def table2_targets(config: Mapping) -> list[str]:
     """Selected targets that are paper targets with the paper's parameters and a 10-rod run:
     the paper's own Table 2 design is re-simulated beside ours."""
@@ -307,26 +215,3 @@ def table2_targets(config: Mapping) -> list[str]:
         for name in selected_targets(config)
         if 10 in config["targets"][name]["rods"] and is_paper(name)
     ]
-
-
-def table2_dataset(config: Mapping, name: str) -> xr.Dataset:
-    """The paper's Table 2 design of target ``name`` at reference fidelity, checked as ours;
-    attributes ``search_fitness`` and ``search_fitness_check`` give its eq. (22) fitness and
-    verdict at the search fidelity of the 10-rod run, where our optimiser competed with it."""
-    fitness = fitness_settings(search(config, name, 10))
-    design = paper_design(target(config, name).kind, fitness.final_angle_reading)
-    ds = _checked_simulation(design, config, name)
-    at_search = simulate(design, fitness.simulation)
-    ds.attrs |= {
-        "role": "paper's Table 2 design at reference fidelity",
-        "search_fitness": float(at_search.error.fitness),
-        "search_fitness_check": _verdict(design, at_search, fitness),
-    }
-    return ds
-
-
-@contextlib.contextmanager
-def logged(path):
-    """Send stdout and stderr (Python level) to the file ``path`` inside the block."""
-    with open(path, "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
-        yield log
