@@ -17,7 +17,7 @@ from gridshell.io.datasets import (
     to_json,
     write_dataset,
 )
-from gridshell.simulation.simulate import SimulationSettings, simulate
+from gridshell.simulation import SimulationSettings, simulate
 from gridshell.solvers.stability import StabilityCertificate
 
 SETTINGS = SimulationSettings(nodes_per_cell=2, snapshots=(0.0, 0.5, 1.0), smallest_eigenvalue=True)

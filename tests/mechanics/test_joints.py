@@ -5,13 +5,14 @@ import numpy as np
 import pytest
 
 from gridshell.design.design import paper_design
-from gridshell.mechanics.centreline import CentrelineModel, SpringJoints
+from gridshell.mechanics.centreline import CentrelineModel
 from gridshell.mechanics.energies.spring import ZERO_REST_LENGTH, spring_batch, spring_constants
 from gridshell.mechanics.full import FullModel
+from gridshell.mechanics.joints import SpringJoints
 from gridshell.mechanics.network import gridshell_network
 from gridshell.mechanics.section import Section
+from gridshell.simulation import SimulationSettings, simulate, simulate_network
 from gridshell.simulation.comparison import node_distances
-from gridshell.simulation.simulate import SimulationSettings, simulate, simulate_network
 from gridshell.solvers.dynamic import DynamicSettings
 from gridshell.studies.joint_methods import scene_layout, scene_network, shape_distance
 

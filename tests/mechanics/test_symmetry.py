@@ -8,7 +8,7 @@ from gridshell.mechanics.centreline import CentrelineModel
 from gridshell.mechanics.network import gridshell_network
 from gridshell.mechanics.section import Section
 from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
-from gridshell.simulation.simulate import SimulationSettings, simulate
+from gridshell.simulation import SimulationSettings, simulate
 
 
 @pytest.mark.parametrize("name, order", [("hemisphere", 8), ("gaussian", 8), ("semi-ellipsoid", 4)])

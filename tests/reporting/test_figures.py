@@ -8,8 +8,8 @@ from gridshell.design.initial_guess import initial_genes
 from gridshell.io.datasets import simulation_dataset
 from gridshell.optimize.history import GenerationRecord, History, final_variables
 from gridshell.reporting import figures, tables
-from gridshell.simulation.simulate import SimulationSettings, simulate
-from gridshell.surfaces.targets import paper_target
+from gridshell.simulation import SimulationSettings, simulate
+from gridshell.surfaces import paper_target
 
 
 def _simulated(name: str, n: int = 5):

@@ -10,9 +10,9 @@ from scipy.spatial import cKDTree
 from gridshell.design.design import Design, paper_design
 from gridshell.design.initial_guess import initial_genes
 from gridshell.mechanics.section import Section
-from gridshell.simulation.simulate import Imperfection, SimulationSettings, simulate
+from gridshell.simulation import Imperfection, SimulationSettings, simulate
 from gridshell.solvers.dynamic import DynamicSettings
-from gridshell.surfaces.targets import paper_target, target_from_config
+from gridshell.surfaces import paper_target, target_from_config
 
 
 def assert_clean(result):

@@ -7,7 +7,7 @@ from scipy.special import ellipe, ellipk
 
 from gridshell.mechanics.network import single_rod_network
 from gridshell.mechanics.section import Section
-from gridshell.simulation.simulate import SimulationSettings, simulate_network
+from gridshell.simulation import SimulationSettings, simulate_network
 
 
 def elastica_height(ratio: float) -> float:

@@ -29,20 +29,20 @@ from gridshell.design.design import Design, paper_design
 from gridshell.design.initial_guess import initial_genes
 from gridshell.mechanics.network import gridshell_network
 from gridshell.mechanics.section import Section
+from gridshell.simulation import (
+    Imperfection,
+    SimulationSettings,
+    simulate,
+    simulate_network,
+)
 from gridshell.simulation.equilibria import (
     find_equilibria,
     find_equilibria_network,
     imperfection_trials,
     total_energy,
 )
-from gridshell.simulation.simulate import (
-    Imperfection,
-    SimulationSettings,
-    simulate,
-    simulate_network,
-)
 from gridshell.solvers.dynamic import DynamicSettings
-from gridshell.surfaces.targets import paper_target, target_from_config
+from gridshell.surfaces import paper_target, target_from_config
 
 COMBOS = {
     "static-shared": {"solver": "static"},

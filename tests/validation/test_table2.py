@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from gridshell.design.design import paper_design, paper_reference
-from gridshell.simulation.simulate import simulate
+from gridshell.simulation import simulate
 
 FIXTURE = Path(__file__).parents[1] / "data" / "table2.json"
 CASES = [

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gridshell.mechanics.centreline import SpringJoints, _node_dofs, _RodModel
+from gridshell.mechanics.base import NetworkModel
 from gridshell.mechanics.energies.frames import (
     edge_tangents,
     initial_frames,
@@ -26,14 +26,16 @@ from gridshell.mechanics.energies.frames import (
 from gridshell.mechanics.energies.material_bending import material_bend_batch
 from gridshell.mechanics.energies.stretching import stretch_batch
 from gridshell.mechanics.energies.twisting import twist_batch
+from gridshell.mechanics.joints import SpringJoints
 from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.section import Section
 from gridshell.solvers.assembly import scatter_gradient
+from gridshell.solvers.dofmap import node_dofs
 
 UP = np.array([0.0, 0.0, 1.0])  # m1 of the flat rods points up: EI1 bends them out of plane
 
 
-class FullModel(_RodModel):
+class FullModel(NetworkModel):
     """Stretching, material-frame bending and twisting with twist DOFs (see module docstring)."""
 
     name = "full"
@@ -50,16 +52,16 @@ class FullModel(_RodModel):
         self.ref_twist = np.zeros(s)
         self.kappa_bar = np.zeros((s, 2))  # naturally straight
         self.twist_bar = np.zeros(s)  # and untwisted
-        self._stretch_dofs = _node_dofs(network.edges)
+        self._stretch_dofs = node_dofs(network.edges)
         st = network.stencils
         theta = n_pos + network.stencil_edges
         self._stencil_dofs = np.concatenate(
             [
-                _node_dofs(st[:, [0]]),
+                node_dofs(st[:, [0]]),
                 theta[:, [0]],
-                _node_dofs(st[:, [1]]),
+                node_dofs(st[:, [1]]),
                 theta[:, [1]],
-                _node_dofs(st[:, [2]]),
+                node_dofs(st[:, [2]]),
             ],
             axis=1,
         )
@@ -67,11 +69,11 @@ class FullModel(_RodModel):
             [np.flatnonzero(network.edge_rod == r)[0] for r in range(len(network.rods))]
         )
         pinned = n_pos + first_edges if section.isotropic else []
-        self.assembler = self._assembler(
+        self.assembler = self.build_assembler(
             [self._stretch_dofs, self._stencil_dofs, self._stencil_dofs], extra_fixed=pinned
         )
 
-    def _twist_lengths(self) -> np.ndarray:
+    def twist_lengths(self) -> np.ndarray:
         return self.network.rest_lengths
 
     def _frames(self, x: np.ndarray):
@@ -123,7 +125,7 @@ class FullModel(_RodModel):
         dofs = [self._stretch_dofs, self._stencil_dofs, self._stencil_dofs]
         grad = scatter_gradient(self.n_dofs, dofs, [t[1] for t in terms])
         energy = sum(t[0] for t in terms)
-        return self._with_springs(
+        return self.add_springs(
             q, energy, grad, [t[2] for t in terms] if want_hessian else None, want_hessian
         )
 

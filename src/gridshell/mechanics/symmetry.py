@@ -7,7 +7,7 @@ equilibrium of the energy restricted to symmetric configurations: Newton can wor
 representative node per orbit (with the components its mirrors leave free), which cuts the
 unknowns 4- or 8-fold and the factorisation cost even more. The restriction cannot see
 asymmetric modes, so stability is certified on the full Hessian (see
-:meth:`gridshell.mechanics.centreline._RodModel.free_hessian`). Positions only: the centreline
+:meth:`gridshell.mechanics.base.NetworkModel.free_hessian`). Positions only: the centreline
 model.
 """
 

@@ -54,3 +54,9 @@ class DofMap:
         return np.bincount(
             self.reduced, weights=self.coef * gradient[self.full], minlength=self.n_reduced
         )
+
+
+def node_dofs(nodes: np.ndarray) -> np.ndarray:
+    """(k, 3 * len) global position DOFs of node index rows (k, len)."""
+    nodes = np.atleast_2d(nodes)
+    return (3 * nodes[..., None] + np.arange(3)).reshape(nodes.shape[0], -1)

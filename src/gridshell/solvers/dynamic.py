@@ -23,6 +23,7 @@ import numpy as np
 
 from gridshell.solvers.newton import NewtonSettings, minimise
 from gridshell.solvers.objective import Inertia, Potential
+from gridshell.solvers.rod_model import RodModel
 from gridshell.solvers.static import SolveOutcome
 
 BLOW_UP_FACTOR = 10.0
@@ -54,7 +55,7 @@ class DynamicSettings:
 
 
 def solve_dynamic(
-    model,
+    model: RodModel,
     q0: np.ndarray,
     bias_force: np.ndarray,
     settings: DynamicSettings,

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gridshell.solvers.rod_model import RodModel
+
 
 @dataclass
 class Inertia:
@@ -29,7 +31,7 @@ class Potential:
 
     def __init__(
         self,
-        model,
+        model: RodModel,
         q_full: np.ndarray,
         force: np.ndarray | None = None,
         inertia: Inertia | None = None,

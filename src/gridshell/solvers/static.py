@@ -17,6 +17,7 @@ import numpy as np
 
 from gridshell.solvers.newton import NewtonSettings, minimise
 from gridshell.solvers.objective import Potential
+from gridshell.solvers.rod_model import RodModel
 
 
 @dataclass(frozen=True)
@@ -55,7 +56,7 @@ class SolveOutcome:
     snapshots: list = field(default_factory=list)  # (time or lambda, positions (N, 3))
 
 
-def _equilibrium(model, guess: np.ndarray, force, newton: NewtonSettings):
+def _equilibrium(model: RodModel, guess: np.ndarray, force, newton: NewtonSettings):
     """Newton from ``guess`` (which also fixes the prescribed DOFs): (result, full DOFs)."""
     objective = Potential(model, guess, force)
     result = minimise(objective, objective.start(), newton)
@@ -63,7 +64,7 @@ def _equilibrium(model, guess: np.ndarray, force, newton: NewtonSettings):
 
 
 def solve_static(
-    model,
+    model: RodModel,
     q0: np.ndarray,
     bias_force: np.ndarray,
     settings: StaticSettings,
@@ -143,7 +144,7 @@ def solve_static(
     )
 
 
-def solve_from_nearby(model, q_start: np.ndarray, newton: NewtonSettings) -> SolveOutcome:
+def solve_from_nearby(model: RodModel, q_start: np.ndarray, newton: NewtonSettings) -> SolveOutcome:
     """Equilibrium at full actuation starting from a nearby equilibrium ``q_start`` (e.g. of a
     slightly different design): one Newton solve, no bias, so it stays on the same branch."""
     result, q = _equilibrium(model, model.with_prescribed(q_start, 1.0), None, newton)
@@ -154,7 +155,7 @@ def solve_from_nearby(model, q_start: np.ndarray, newton: NewtonSettings) -> Sol
     )
 
 
-def _flipped(model, q_old: np.ndarray, q_new: np.ndarray) -> bool:
+def _flipped(model: RodModel, q_old: np.ndarray, q_new: np.ndarray) -> bool:
     """True when the mean height of the free nodes changed sign: the shell snapped through."""
     z_old = model.positions(q_old)[model.network.free_nodes, 2].mean()
     z_new = model.positions(q_new)[model.network.free_nodes, 2].mean()
