@@ -10,13 +10,8 @@ import pytest
 import xarray as xr
 
 from gridshell.design.design import paper_design
-from gridshell.io.datasets import (
-    read_dataset,
-    result_summary,
-    simulation_dataset,
-    to_json,
-    write_dataset,
-)
+from gridshell.io import read_dataset, simulation_dataset, to_json, write_dataset
+from gridshell.reporting.summary import result_summary
 from gridshell.simulation import SimulationSettings, simulate
 from gridshell.solvers.stability import StabilityCertificate
 
@@ -65,7 +60,7 @@ def test_content_matches_the_result(ds, run):
         ds.rod_end_initial.values[..., :2], [rod.footprint_ends for rod in design.layout.rods]
     )
     assert int(ds.converged) == int(result.converged)
-    assert float(ds.fitness) == result.error.fitness
+    assert float(ds.fitness) == result.fit.fitness
     assert ds.fitness.attrs["units"] == "m"  # hemisphere Gamma is in m², R_eq in m
     assert ds.snapshot_parameter.attrs["units"] == "1"
     np.testing.assert_array_equal(ds.snapshot_parameter.values, [0.0, 0.5, 1.0])
@@ -81,7 +76,7 @@ def test_dynamic_snapshots_are_times(run):
 def test_undefined_quantities_are_omitted_not_nan(run):
     result, design = run
     bare = dataclasses.replace(
-        result, error=None, snapshots=[], stability=StabilityCertificate(True, "test", None)
+        result, fit=None, snapshots=[], stability=StabilityCertificate(True, "test", None)
     )
     ds = simulation_dataset(bare, design, SETTINGS)
     for name in (

@@ -5,7 +5,7 @@ import pytest
 
 from gridshell.design.design import Design
 from gridshell.design.initial_guess import initial_genes
-from gridshell.io.datasets import simulation_dataset
+from gridshell.io import simulation_dataset
 from gridshell.optimize.history import GenerationRecord, History, final_variables
 from gridshell.reporting import figures, tables
 from gridshell.simulation import SimulationSettings, simulate

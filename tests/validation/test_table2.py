@@ -34,10 +34,10 @@ def measure(name: str, reading: str) -> dict:
         "gc7_ok": r.gc7_ok,
         "z_min": r.z_min,
         "max_strain": r.max_strain,
-        "fitness": r.error.fitness,
-        "fitness_printed_req": r.error.fitness_printed_req,
-        "mean_distance": r.error.mean_distance,
-        "max_distance": r.error.max_distance,
+        "fitness": r.fit.fitness,
+        "fitness_printed_req": r.fit.fitness_printed_req,
+        "mean_distance": r.fit.mean_distance,
+        "max_distance": r.fit.max_distance,
         "reachability": design.reachability().worst_ratio,
     }
 

@@ -1,7 +1,7 @@
 # Config checks and the lists of outputs derived from the config.
 
 from gridshell import pipeline
-from gridshell.io.datasets import to_json
+from gridshell.io import to_json
 
 try:
     pipeline.check_config(config)

@@ -47,16 +47,32 @@ definitions:
   search_override:
     description: >
       Per-target changes to the search settings: any subset of the keys of `search`, merged
-      key by key over them (checked again after merging).
+      key by key over them (values checked again after merging). The key lists below are
+      those of `search` (tests/pipeline/test_schema.py keeps them equal).
     type: object
     additionalProperties: false
     properties:
       refine: {type: boolean}
       threads: {type: integer, minimum: 1}
-      fitness: {type: object}
-      ga: {type: object}
-      cmaes: {type: object}
-      refinement: {type: object}
+      fitness:
+        type: object
+        propertyNames:
+          enum: [strain_limit, require_stable, final_angle_reading, graded, shape_penalty_weight,
+                 nodes_per_cell, radius_bounds]
+      ga:
+        type: object
+        propertyNames:
+          enum: [population_size, elite_fraction, crossover_fraction, crossover_ratio,
+                 max_generations, max_stall_generations, function_tolerance, initial_spread,
+                 stall_test]
+      cmaes:
+        type: object
+        propertyNames:
+          enum: [sigma0, population_size, max_evaluations, restarts, tolfun, tolx, restart_from]
+      refinement:
+        type: object
+        propertyNames:
+          enum: [samples_per_rod, max_evaluations, fd_step, tolerance, loss, loss_scale]
 
 properties:
   targets:

@@ -3,7 +3,8 @@
 from pathlib import Path
 
 from gridshell import pipeline
-from gridshell.studies.accuracy import AccuracyStudy, run_accuracy_study, write_accuracy_study
+from gridshell.reporting.accuracy_plots import write_accuracy_study
+from gridshell.studies.accuracy import AccuracyStudy, run_accuracy_study
 
 with pipeline.job_log(snakemake.log[0]) as log:
     settings = AccuracyStudy.quick() if snakemake.params.mode == "quick" else AccuracyStudy()

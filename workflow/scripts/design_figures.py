@@ -1,7 +1,7 @@
 """Per-design figures: fitness history, footprint, shell, rod profiles, buckling sequence."""
 
 from gridshell import pipeline
-from gridshell.io.datasets import read_dataset
+from gridshell.io import read_dataset
 from gridshell.reporting import figures
 
 with pipeline.job_log(snakemake.log[0]) as log:

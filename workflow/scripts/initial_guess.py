@@ -1,7 +1,7 @@
 """Simulate the area-based initial chromosome of one target and rod count."""
 
 from gridshell import pipeline
-from gridshell.io.datasets import write_dataset
+from gridshell.io import write_dataset
 
 with pipeline.job_log(snakemake.log[0]) as log:
     w = snakemake.wildcards

@@ -1,7 +1,7 @@
 """Best fitness against forward simulations for every optimizer run."""
 
 from gridshell import pipeline
-from gridshell.io.datasets import read_dataset
+from gridshell.io import read_dataset
 from gridshell.reporting import figures
 
 with pipeline.job_log(snakemake.log[0]) as log:

@@ -1,7 +1,8 @@
 """Re-simulate the final design of one run at reference fidelity, with snapshots."""
 
 from gridshell import pipeline
-from gridshell.io.datasets import read_dataset, result_summary, write_dataset
+from gridshell.io import read_dataset, write_dataset
+from gridshell.reporting.summary import result_summary
 
 with pipeline.job_log(snakemake.log[0]) as log:
     w = snakemake.wildcards

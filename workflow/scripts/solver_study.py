@@ -3,7 +3,8 @@
 from pathlib import Path
 
 from gridshell import pipeline
-from gridshell.studies.joint_methods import SolverStudy, run_solver_study, write_solver_study
+from gridshell.reporting.joint_method_plots import write_solver_study
+from gridshell.studies.joint_methods import SolverStudy, run_solver_study
 
 # Workers are spawned processes that import this script again (see inverse_design.py).
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """Re-simulate the paper's Table 2 design of one paper target at reference fidelity."""
 
 from gridshell import pipeline
-from gridshell.io.datasets import result_summary, write_dataset
+from gridshell.io import write_dataset
+from gridshell.reporting.summary import result_summary
 
 with pipeline.job_log(snakemake.log[0]) as log:
     ds = pipeline.table2_dataset(snakemake.config, snakemake.wildcards.target)

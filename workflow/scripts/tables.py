@@ -1,7 +1,7 @@
 """Table 2 (best genes) and the summary of every run."""
 
 from gridshell import pipeline
-from gridshell.io.datasets import read_dataset
+from gridshell.io import read_dataset
 from gridshell.reporting import tables
 
 with pipeline.job_log(snakemake.log[0]) as log:

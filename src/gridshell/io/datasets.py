@@ -4,19 +4,14 @@
 ``xarray.Dataset`` in SI units. Every variable and coordinate carries ``units`` and
 ``long_name``; flags are 0/1 integers and structured metadata (target parameters, settings,
 merged ends) are JSON strings, because netCDF attributes cannot hold bools, None or dicts.
-Variables that would be undefined (shape errors without a target, the smallest eigenvalue when
+Variables that would be undefined (fit measures without a target, the smallest eigenvalue when
 not computed, snapshots when none were asked for) are omitted rather than filled with NaN.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
-import os
-import uuid
-from dataclasses import asdict, is_dataclass
 from datetime import UTC, datetime
-from pathlib import Path
 
 import numba
 import numpy as np
@@ -24,22 +19,7 @@ import scipy
 import xarray as xr
 
 import gridshell
-
-#: Units of the printed residual Gamma of each target kind (eqs. 1-4), see Target.residual.
-RESIDUAL_UNITS = {
-    "hemisphere": "m2",
-    "paraboloid": "1",
-    "semi-ellipsoid": "1",
-    "gaussian": "m",
-    "formula": "m",
-}
-#: Units of Gamma / R_eq (R_eq in m), i.e. of the eq. (22) fitness, per residual unit.
-_PER_METRE = {"m2": "m", "m": "1", "1": "m-1"}
-
-
-def cf_variable(dims, values, units: str, long_name: str, **attrs) -> xr.Variable:
-    """An xarray variable with the CF ``units`` and ``long_name`` every output carries."""
-    return xr.Variable(dims, values, attrs={"units": units, "long_name": long_name, **attrs})
+from gridshell.io.netcdf import cf_variable, fitness_units, gene_units, settings_json, to_json
 
 
 def _flag(dims, values, long_name: str) -> xr.Variable:
@@ -52,39 +32,6 @@ def _flag(dims, values, long_name: str) -> xr.Variable:
         flag_values=np.array([0, 1], dtype=np.int8),
         flag_meanings="false true",
     )
-
-
-def _json_safe(obj):
-    """``obj`` with dataclasses/tuples/numpy values turned into JSON types (dicts, lists)."""
-    if is_dataclass(obj) and not isinstance(obj, type):
-        obj = asdict(obj)
-    if isinstance(obj, dict):
-        return {str(k): _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
-
-
-def to_json(obj) -> str:
-    """Canonical JSON text of ``obj`` (sorted keys), as stored in dataset attributes."""
-    return json.dumps(_json_safe(obj), sort_keys=True)
-
-
-def settings_json(settings) -> str:
-    """Canonical JSON of simulation settings; its sha256 identifies the settings."""
-    return to_json(settings.as_dict())
-
-
-def gene_units(names) -> list[str]:
-    """Unit of each gene: radii ``R_*`` in m, angles ``theta_*`` in rad."""
-    return ["m" if name.startswith("R_") else "rad" for name in names]
-
-
-def fitness_units(target_kind: str) -> str:
-    """Units of eq. (22), mean |Gamma| / R_eq: Gamma as printed has kind-dependent units."""
-    return _PER_METRE[RESIDUAL_UNITS[target_kind]]
 
 
 def _coords(result, design, settings) -> dict:
@@ -197,39 +144,39 @@ def _mechanics(result) -> dict:
     return out
 
 
-def _shape_error(error, target_kind: str) -> dict:
-    if error is None:
+def _shape_fit(fit, target_kind: str) -> dict:
+    if fit is None:
         return {}
     units = fitness_units(target_kind)
     return {
         "fitness": cf_variable(
             (),
-            error.fitness,
+            fit.fitness,
             units,
             "fitness of eq. (22), mean |Gamma| / R_eq "
             "with R_eq = (3 V / (2 pi))^(1/3) (text reading)",
         ),
         "fitness_printed_req": cf_variable(
             (),
-            error.fitness_printed_req,
+            fit.fitness_printed_req,
             units,
             "fitness of eq. (22) with R_eq = (3/2 pi V)^(1/3) (printed reading)",
         ),
         "mean_distance": cf_variable(
-            (), error.mean_distance, "m", "mean node distance to the target"
+            (), fit.mean_distance, "m", "mean node distance to the target"
         ),
         "max_distance": cf_variable(
-            (), error.max_distance, "m", "largest node distance to the target"
+            (), fit.max_distance, "m", "largest node distance to the target"
         ),
         "mean_distance_rel": cf_variable(
             (),
-            error.mean_distance_rel,
+            fit.mean_distance_rel,
             "1",
             "mean node distance to the target / R_eq (text reading)",
         ),
         "max_distance_rel": cf_variable(
             (),
-            error.max_distance_rel,
+            fit.max_distance_rel,
             "1",
             "largest node distance to the target / R_eq (text reading)",
         ),
@@ -311,7 +258,7 @@ def simulation_dataset(result, design, settings) -> xr.Dataset:
     data = {
         **_geometry(result, design),
         **_mechanics(result),
-        **_shape_error(result.error, design.target.kind),
+        **_shape_fit(result.fit, design.target.kind),
         **_design_vars(design, reachability),
         **_snapshots(result),
     }
@@ -320,66 +267,3 @@ def simulation_dataset(result, design, settings) -> xr.Dataset:
         coords=_coords(result, design, settings),
         attrs=_attrs(result, design, settings, reachability),
     )
-
-
-def write_dataset(ds: xr.Dataset, path) -> Path:
-    """Write ``ds`` to netCDF at ``path`` atomically (temporary file in the folder, then rename).
-
-    A job killed while writing leaves the previous file (or none), never a truncated one.
-    """
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
-    try:
-        ds.to_netcdf(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
-
-
-def read_dataset(path) -> xr.Dataset:
-    """Read a dataset fully into memory and close the file (safe to overwrite afterwards)."""
-    with xr.open_dataset(path, decode_timedelta=False) as ds:
-        return ds.load()
-
-
-def flag_text(ds: xr.Dataset, name: str) -> str:
-    """A 0/1 flag variable of ``ds`` as "yes"/"no"."""
-    return "yes" if int(ds[name]) else "no"
-
-
-def _shape_lines(ds: xr.Dataset) -> list[str]:
-    if "fitness" not in ds:
-        return ["fitness: no target"]
-    return [
-        f"fitness (eq. 22): {float(ds.fitness):.4g} (R_eq text), "
-        f"{float(ds.fitness_printed_req):.4g} (R_eq printed) [{ds.fitness.attrs['units']}]",
-        f"distance to target: mean {1e3 * float(ds.mean_distance):.3f} mm, "
-        f"max {1e3 * float(ds.max_distance):.3f} mm "
-        f"({100 * float(ds.mean_distance_rel):.2f} % / {100 * float(ds.max_distance_rel):.2f} %"
-        " of R_eq)",
-    ]
-
-
-def result_summary(ds: xr.Dataset) -> str:
-    """One-screen text summary of a simulation dataset."""
-    a = ds.attrs
-    stability = f"{flag_text(ds, 'stable')} ({a['stability_method']})"
-    if "min_eigenvalue" in ds:
-        stability += f", min eigenvalue {float(ds.min_eigenvalue):.4g} N/m"
-    lines = [
-        f"{a['title']} ({a['solver']} solver, {a['final_angle_reading']} final angles)",
-        f"converged: {flag_text(ds, 'converged')} ({a['reason']}); "
-        f"{int(ds.iterations)} iterations in {int(ds.steps)} steps, "
-        f"residual {float(ds.residual):.3g} N",
-        *_shape_lines(ds),
-        f"max |axial strain|: {float(ds.max_abs_strain):.3g}",
-        f"min z: {float(ds.z_min):.4g} m (GC7 {'ok' if int(ds.gc7_ok) else 'violated'})",
-        f"stable: {stability}",
-        f"branch selected by: {a.get('selection', 'not recorded')}",
-        f"reachability: {a['reachability']}",
-        f"constraints: {a['constraint_report']}",
-        f"wall time: {float(ds.wall_time):.3g} s; DOFs: {int(ds.n_dofs)} ({int(ds.n_free)} free)",
-        f"model: {a['model']} ({a['model_reason']}); symmetry: {a['symmetry']}",
-    ]
-    return "\n".join(lines)

@@ -15,13 +15,13 @@ from dataclasses import dataclass
 
 from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.genes import rods_per_direction
-from gridshell.io.datasets import to_json
+from gridshell.io import to_json
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.refine import RefineSettings
 from gridshell.optimize.run import OPTIMIZERS
-from gridshell.simulation.simulate import SimulationSettings
+from gridshell.simulation import SimulationSettings
 from gridshell.surfaces import PAPER_TARGETS, Target, paper_target, target_from_config
 
 

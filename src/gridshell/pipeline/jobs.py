@@ -15,7 +15,7 @@ import xarray as xr
 from gridshell.design.design import Design, paper_design
 from gridshell.design.genes import rods_per_direction
 from gridshell.design.initial_guess import initial_genes
-from gridshell.io.datasets import simulation_dataset
+from gridshell.io import simulation_dataset
 from gridshell.optimize.evaluation import FitnessSettings, check_design, check_result
 from gridshell.optimize.history import best_path
 from gridshell.optimize.run import DesignOutcome, run_design
@@ -30,7 +30,7 @@ from gridshell.pipeline.config import (
     search,
     target,
 )
-from gridshell.simulation.simulate import simulate
+from gridshell.simulation import simulate
 
 
 def partial_history(folder, run: Run, params: str) -> Path:
@@ -125,7 +125,7 @@ def table2_dataset(config: Mapping, name: str) -> xr.Dataset:
     at_search = simulate(design, fitness.simulation)
     ds.attrs |= {
         "role": "paper's Table 2 design at reference fidelity",
-        "search_fitness": float(at_search.error.fitness),
+        "search_fitness": float(at_search.fit.fitness),
         "search_fitness_check": _verdict(design, at_search, fitness),
     }
     return ds

@@ -22,7 +22,7 @@ import pandas as pd
 import xarray as xr
 
 from gridshell.design.design import paper_reference
-from gridshell.surfaces.targets import PAPER_TARGETS, paper_target
+from gridshell.surfaces import PAPER_TARGETS, paper_target
 
 
 def _label(ds: xr.Dataset) -> str:
@@ -55,7 +55,7 @@ def rod_count(ds: xr.Dataset) -> int:
     return 2 * int(ds.attrs["rods_per_direction"])
 
 
-def paper_fitness(ds: xr.Dataset) -> float | str:
+def printed_fitness(ds: xr.Dataset) -> float | str:
     """The paper's reported eq. (22) fitness for the design of simulation dataset ``ds`` when
     its target is a paper target with the paper's parameters ("" otherwise)."""
     kind, rods = ds.attrs["target_kind"], rod_count(ds)
@@ -86,7 +86,7 @@ def summary_row(history: xr.Dataset, reference: xr.Dataset, initial: xr.Dataset)
         "final fitness (search)": _finite(history.final_fitness),
         "fitness (eq. 22)": _finite(reference.fitness),
         "fitness (printed R_eq)": _finite(reference.fitness_printed_req),
-        "paper fitness": paper_fitness(reference),
+        "paper fitness": printed_fitness(reference),
         "mean distance [mm]": 1e3 * float(reference.mean_distance),
         "max distance [mm]": 1e3 * float(reference.max_distance),
         "max strain [%]": 100 * float(reference.max_abs_strain),
@@ -105,7 +105,7 @@ def goal_columns(history: xr.Dataset, reference: xr.Dataset, table2: xr.Dataset 
     fitness of the paper's own design re-simulated at that fidelity, where that design passes
     the search's checks; ours meets it when it is valid and at or below it. ``valid`` is the
     verdict on our design at reference fidelity."""
-    printed = paper_fitness(reference)
+    printed = printed_fitness(reference)
     columns = {"valid": reference.attrs.get("fitness_check", "")}
     if table2 is None or printed == "":
         return columns

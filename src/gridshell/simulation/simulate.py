@@ -28,7 +28,7 @@ from gridshell.simulation.settings import (
     Imperfection,
     SimulationSettings,
 )
-from gridshell.simulation.shape_error import ShapeError, shape_error
+from gridshell.simulation.shape_fit import ShapeFit, shape_fit
 from gridshell.solvers.assembly import DofAssembler
 from gridshell.solvers.dofmap import DofMap
 from gridshell.solvers.dynamic import solve_dynamic
@@ -56,7 +56,7 @@ class SimulationResult:
     stability: StabilityCertificate
     gc7_ok: bool
     z_min: float
-    error: ShapeError
+    fit: ShapeFit | None  # how well the shape fits its target; None without a target
     wall_time: float
     n_dofs: int
     n_free: int
@@ -190,7 +190,7 @@ def simulate_network(
         selection += "; ended on an unstable equilibrium"
     positions = model.positions(q).copy()
     gc7_ok, z_min = check_gc7(positions)
-    error = shape_error(positions, target) if target is not None else None
+    fit = shape_fit(positions, target) if target is not None else None
     return SimulationResult(
         network=network,
         model=name,
@@ -206,7 +206,7 @@ def simulate_network(
         stability=stability,
         gc7_ok=gc7_ok,
         z_min=z_min,
-        error=error,
+        fit=fit,
         wall_time=time.perf_counter() - start,
         n_dofs=model.n_dofs,
         n_free=len(model.free),

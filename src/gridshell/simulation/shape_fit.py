@@ -14,7 +14,7 @@ import numpy as np
 
 
 @dataclass(frozen=True)
-class ShapeError:
+class ShapeFit:
     """Fitness (eq. 22, both readings of R_eq) and node-to-surface distances (m)."""
 
     fitness: float
@@ -32,19 +32,19 @@ class ShapeError:
         return self.max_distance / self.equivalent_radius
 
 
-def paper_fitness(positions: np.ndarray, target, reading: str = "text") -> float:
+def eq22_fitness(positions: np.ndarray, target, reading: str = "text") -> float:
     """Eq. (22): mean absolute residual Gamma over the nodes, divided by R_eq."""
     gamma = target.residual(np.asarray(positions, dtype=float))
     return float(np.mean(np.abs(gamma)) / target.equivalent_radius(reading))
 
 
-def shape_error(positions: np.ndarray, target) -> ShapeError:
+def shape_fit(positions: np.ndarray, target) -> ShapeFit:
     """All fitness measures of node ``positions`` (N, 3) in m against ``target``."""
     p = np.asarray(positions, dtype=float)
     _, dist = target.closest_points(p)
-    return ShapeError(
-        fitness=paper_fitness(p, target, "text"),
-        fitness_printed_req=paper_fitness(p, target, "printed"),
+    return ShapeFit(
+        fitness=eq22_fitness(p, target, "text"),
+        fitness_printed_req=eq22_fitness(p, target, "printed"),
         mean_distance=float(np.mean(dist)),
         max_distance=float(np.max(dist)),
         equivalent_radius=float(target.equivalent_radius("text")),
