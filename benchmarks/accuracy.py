@@ -26,7 +26,7 @@ from gridshell.studies.accuracy import (
     run_accuracy_study,
     write_accuracy_study,
 )
-from gridshell.surfaces.targets import PAPER_TARGETS
+from gridshell.surfaces import PAPER_TARGETS
 
 #: (max node distance in m, relative fitness error) pairs to show how the choice moves.
 SENSITIVITY = (

@@ -26,7 +26,7 @@ from gridshell.simulation.comparison import mirror_node_distances
 from gridshell.simulation.equilibria import total_energy
 from gridshell.simulation.simulate import SimulationSettings, simulate_network
 from gridshell.studies.joint_methods import scene_network
-from gridshell.surfaces.targets import paper_target
+from gridshell.surfaces import paper_target
 
 
 def guess(target: str, n: int):

@@ -26,7 +26,7 @@ from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.run import DESIGN_SIGMA0, progress_line, run_design
 from gridshell.reporting.figures import optimizer_comparison
-from gridshell.surfaces.targets import paper_target
+from gridshell.surfaces import paper_target
 
 #: label -> (file stem, optimizer, keyword arguments of run_design)
 RUNS = {

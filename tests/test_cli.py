@@ -11,7 +11,7 @@ from gridshell import cli
 from gridshell.design.design import paper_reference
 from gridshell.design.initial_guess import initial_genes
 from gridshell.io.datasets import read_dataset
-from gridshell.surfaces.targets import PAPER_TARGETS, paper_target
+from gridshell.surfaces import PAPER_TARGETS, paper_target
 
 HEMISPHERE = ",".join(str(g) for g in paper_reference()["table2_optimal_chromosomes"]["hemisphere"])
 

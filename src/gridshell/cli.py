@@ -37,7 +37,7 @@ from gridshell.studies.joint_methods import (
     study_table,
     write_solver_study,
 )
-from gridshell.surfaces.targets import PAPER_TARGETS, paper_target
+from gridshell.surfaces import PAPER_TARGETS, paper_target
 
 DEFAULT_RODS = 10
 PROFILES = ("default", "paper")

@@ -8,7 +8,7 @@ import pytest
 from gridshell.design.constraints import ConstraintSettings, check_constraints, check_gc7
 from gridshell.design.design import Design, paper_design
 from gridshell.design.initial_guess import initial_genes
-from gridshell.surfaces.targets import paper_target
+from gridshell.surfaces import paper_target
 
 
 def _quarter(name):

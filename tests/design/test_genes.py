@@ -6,7 +6,7 @@ import pytest
 from gridshell.design.design import Design, paper_design
 from gridshell.design.genes import decode, encode, gene_count, gene_names, rods_per_direction
 from gridshell.design.initial_guess import initial_genes
-from gridshell.surfaces.targets import paper_target
+from gridshell.surfaces import paper_target
 
 PAPER_TARGETS = ["hemisphere", "paraboloid", "gaussian", "semi-ellipsoid"]
 

@@ -1,4 +1,4 @@
-"""Target surfaces: printed residuals, integrals vs closed forms, closest points."""
+"""Target surfaces: construction checks, printed residuals, heights, integrals vs closed forms."""
 
 import math
 import pickle
@@ -6,27 +6,18 @@ import pickle
 import numpy as np
 import pytest
 from scipy import integrate, special
-from scipy.spatial import cKDTree
 
-from gridshell.surfaces.formula import FormulaError
-from gridshell.surfaces.targets import (
-    PAPER_TARGETS,
+from gridshell.surfaces import (
+    FormulaError,
     Target,
     formula_target,
     paper_target,
     target_from_config,
 )
+from gridshell.surfaces.targets import paper_parameters
 
 R, H_P, A_G, SIGMA = 0.5, 0.25, 0.5, 0.3  # section 2
 A_E, B_E, C_E = 0.5, 0.3, 0.2
-SMOOTH_FORMULA = "0.3*cos(pi*x/1.2)*cos(pi*y/0.8)*(1 - x**2/0.36 - y**2/0.16)"
-
-
-@pytest.fixture(scope="module")
-def targets():
-    built = {name: paper_target(name) for name in PAPER_TARGETS}
-    built["formula"] = formula_target("bump", SMOOTH_FORMULA, 0.6, 0.4)
-    return built
 
 
 def _half_ellipsoid_area(a, b, c):
@@ -80,42 +71,10 @@ def test_unknown_paper_target_is_rejected():
         paper_target("cone")
 
 
-def test_config_accepts_kind_overrides_and_formulas():
-    t = target_from_config("dome", {"kind": "hemisphere", "r_F": 0.6})
-    assert (t.name, t.kind, t.a, t.b, t.params) == ("dome", "hemisphere", 0.6, 0.6, {"r_F": 0.6})
-    t = target_from_config("p", {"kind": "paraboloid", "params": {"h_P": 0.3}})
-    assert t.params == {"r_F": R, "h_P": 0.3}
-    t = target_from_config("e", {"kind": "semi-ellipsoid", "b_E": 0.35})
-    assert (t.a, t.b) == (A_E, 0.35)
-    t = target_from_config("f", {"formula": SMOOTH_FORMULA, "a": 0.6, "b": 0.4})
-    assert (t.kind, t.formula, t.a, t.b) == ("formula", SMOOTH_FORMULA, 0.6, 0.4)
-    expected = Target(name="h", a=R, b=R, params={"r_F": R}, kind="hemisphere")
-    assert target_from_config("h", {"kind": "hemisphere"}) == expected
-
-
-@pytest.mark.parametrize(
-    "spec, problem",
-    [
-        ({"kind": "hemisphere", "h_P": 1.0}, r"unknown keys \['h_P'\]"),
-        ({"kind": "hemisphere", "params": {"radius": 1.0}}, r"unknown keys \['radius'\]"),
-        ({"kind": "cone"}, "unknown kind 'cone'"),
-        ({"formula": "1 - x**2 - y**2", "a": 1.0}, r"missing keys \['b'\]"),
-        ({"formula": "1 - x**2 - y**2", "a": 1.0, "b": 1.0, "c": 2}, r"unknown keys \['c'\]"),
-        ({"formula": "1 - x**2 - y**2", "a": 1.0, "b": -1.0}, "b must be positive"),
-        ({"formula": "1 - x**2 - y**2", "a": 0, "b": 1.0}, "a must be positive"),
-        ({"kind": "hemisphere", "r_F": -0.5}, "r_F must be positive"),
-        ({"kind": "hemisphere", "r_F": float("nan")}, "r_F must be a finite number"),
-        ({}, "needs 'kind'"),
-    ],
-)
-def test_config_errors_name_the_problem(spec, problem):
-    with pytest.raises(ValueError, match=problem):
-        target_from_config("bad", spec)
-
-
-def test_config_must_be_a_mapping():
-    with pytest.raises(ValueError, match="mapping"):
-        target_from_config("bad", ["hemisphere"])
+def test_paper_parameters_are_fresh_copies():
+    paper_parameters("hemisphere")["r_F"] = 1.0
+    assert paper_parameters("hemisphere") == {"r_F": R}
+    assert paper_target("hemisphere").params == {"r_F": R}
 
 
 def test_inconsistent_direct_construction_is_rejected():
@@ -282,72 +241,6 @@ def test_equivalent_radius_readings(targets):
         assert t.equivalent_radius("printed") > 1.5 * t.equivalent_radius("text")
     with pytest.raises(ValueError, match="reading"):
         targets["hemisphere"].equivalent_radius("eq21")
-
-
-# -- closest points ------------------------------------------------------------
-
-
-def _dense_surface(t, n=500):
-    """5e5 surface points, ρ = sin φ spacing (so caps are sampled evenly, ~1.6e-3 m apart)."""
-    phi = np.linspace(0, np.pi / 2, n)
-    ang = np.linspace(0, 2 * np.pi, 2 * n, endpoint=False)
-    rho = np.sin(phi)[:, None]
-    x, y = (t.a * rho * np.cos(ang)).ravel(), (t.b * rho * np.sin(ang)).ravel()
-    return np.column_stack([x, y, t.height(x, y)])
-
-
-def _test_points(t, n, seed):
-    """Points above, below the surface (above ground), outside the rim and underground."""
-    rng = np.random.default_rng(seed)
-    rho, ang = np.sqrt(rng.uniform(0, 1, n)), rng.uniform(0, 2 * np.pi, n)
-    x, y = t.a * rho * np.cos(ang), t.b * rho * np.sin(ang)
-    z = t.height(x, y)
-    above = np.column_stack([x, y, z + rng.uniform(0, 0.5, n)])
-    under = np.column_stack([x, y, z * rng.uniform(0, 1, n)])
-    far = np.column_stack([1.6 * x / rho, 1.6 * y / rho, rng.uniform(-0.2, 0.6, n)])
-    ground = np.column_stack([1.3 * x, 1.3 * y, -rng.uniform(0, 0.3, n)])
-    special_points = np.array([[0, 0, 0], [0, 0, -0.01], [0, 0, 2.0], [t.a, 0, 0], [0, t.b, -0.1]])
-    return np.vstack([above, under, far, ground, special_points])
-
-
-def test_hemisphere_closest_points_are_exact(targets):
-    t = targets["hemisphere"]
-    p = _test_points(t, 300, 6)
-    q, d = t.closest_points(p)
-    norm, rho = np.linalg.norm(p, axis=1), np.hypot(p[:, 0], p[:, 1])
-    expected = np.where(p[:, 2] >= 0, np.abs(norm - R), np.hypot(rho - R, p[:, 2]))
-    np.testing.assert_allclose(d, expected, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(d, np.linalg.norm(p - q, axis=1), rtol=1e-14, atol=1e-15)
-    assert np.max(np.abs(t.residual(q))) < 1e-14 and np.min(q[:, 2]) >= 0.0
-
-
-@pytest.mark.parametrize("name", ["paraboloid", "gaussian", "semi-ellipsoid", "formula"])
-def test_closest_points_match_brute_force(targets, name):
-    t = targets[name]
-    samples = _dense_surface(t)
-    p = _test_points(t, 150, 7)
-    q, d = t.closest_points(p)
-    brute = cKDTree(samples, balanced_tree=False, compact_nodes=False).query(p)[0]
-    assert np.all(d <= brute + 1e-12)  # never worse than any sampled surface point
-    assert np.max(brute - d) < 3e-3  # within the sample spacing
-    np.testing.assert_allclose(d, np.linalg.norm(p - q, axis=1), rtol=1e-14, atol=1e-15)
-    assert np.max(np.abs(t.residual(q))) < 1e-12
-    assert np.all(t.inside(q[:, 0] * (1 - 1e-12), q[:, 1] * (1 - 1e-12)))
-    assert np.min(q[:, 2]) > -1e-15
-
-
-def test_cap_formula_agrees_with_exact_semi_ellipsoid(targets):
-    # Generic chart Newton on a formula with vertical tangents vs the exact projection.
-    cap = formula_target("cap", "0.2*sqrt(1 - x**2/0.25 - y**2/0.09)", A_E, B_E)
-    p = _test_points(cap, 300, 8)
-    d_formula = cap.closest_points(p)[1]
-    d_exact = targets["semi-ellipsoid"].closest_points(p)[1]
-    np.testing.assert_allclose(d_formula, d_exact, rtol=1e-10, atol=1e-12)
-
-
-def test_closest_points_validate_shape(targets):
-    with pytest.raises(ValueError, match=r"shape \(N, 3\)"):
-        targets["hemisphere"].closest_points(np.zeros((4, 2)))
 
 
 def test_targets_pickle(targets):

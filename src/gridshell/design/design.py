@@ -66,7 +66,7 @@ class Design:
 
 def paper_design(target_name: str, final_angle_reading: str = "polar") -> Design:
     """The optimal 10-rod design of Table 2 for one of the paper's four targets."""
-    from gridshell.surfaces.targets import paper_target
+    from gridshell.surfaces import paper_target
 
     table = paper_reference()["table2_optimal_chromosomes"]
     target = paper_target(target_name)

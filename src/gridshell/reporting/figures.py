@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from gridshell.surfaces.targets import Target, target_from_config
+from gridshell.surfaces import Target, target_from_config
 
 DPI = 200
 TARGET_COLOR = "tab:orange"
