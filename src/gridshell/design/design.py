@@ -11,8 +11,14 @@ import yaml
 
 from gridshell.design.constraints import ConstraintReport, ConstraintSettings, check_constraints
 from gridshell.design.genes import QuarterGeometry, check_rods_per_direction, decode, gene_names
-from gridshell.design.layout import GridLayout, build_layout, check_final_angle_reading
+from gridshell.design.layout import (
+    FinalAngleReading,
+    GridLayout,
+    build_layout,
+    check_final_angle_reading,
+)
 from gridshell.design.reachability import ReachabilityReport, check_reachability
+from gridshell.surfaces import Target, paper_target
 
 
 def paper_reference() -> dict:
@@ -25,14 +31,28 @@ def paper_reference() -> dict:
 class Design:
     """Genes of a gridshell with ``n`` rods per direction for ``target``.
 
-    ``final_angle_reading`` chooses how final angles map to boundary points (see
-    :mod:`gridshell.design.layout`). Invalid rod counts or gene vectors raise ``ValueError``.
+    Parameters
+    ----------
+    target : Target
+        The surface the shell should take; its boundary ellipse (semi-axes ``a``, ``b`` in m)
+        is the final boundary the rod ends are pulled onto.
+    n : int
+        Rods per direction (odd, >= 3); the grid has ``2 n`` rods.
+    genes : array_like
+        The chromosome in the order of :attr:`gene_names` (radii in m, angles in rad).
+    final_angle_reading : {"polar", "parametric"}
+        How final angles map to boundary points (see :mod:`gridshell.design.layout`).
+
+    Raises
+    ------
+    ValueError
+        For an invalid rod count, reading or gene vector (the message names the value).
     """
 
-    target: object
+    target: Target
     n: int
     genes: np.ndarray = field(repr=False)
-    final_angle_reading: str = "polar"
+    final_angle_reading: FinalAngleReading = "polar"
 
     def __post_init__(self):
         check_rods_per_direction(self.n)
@@ -64,10 +84,21 @@ class Design:
         return check_reachability(self.layout)
 
 
-def paper_design(target_name: str, final_angle_reading: str = "polar") -> Design:
-    """The optimal 10-rod design of Table 2 for one of the paper's four targets."""
-    from gridshell.surfaces import paper_target
+def paper_design(target_name: str, final_angle_reading: FinalAngleReading = "polar") -> Design:
+    """The optimal 10-rod design of Table 2 for one of the paper's four targets.
 
+    Parameters
+    ----------
+    target_name : {"hemisphere", "paraboloid", "gaussian", "semi-ellipsoid"}
+        The paper target.
+    final_angle_reading : {"polar", "parametric"}
+        How the printed final angles are read (see :mod:`gridshell.design.layout`).
+
+    Returns
+    -------
+    Design
+        Five rods per direction with the printed chromosome.
+    """
     table = paper_reference()["table2_optimal_chromosomes"]
     target = paper_target(target_name)
     return Design(target, 5, np.array(table[target_name], dtype=float), final_angle_reading)

@@ -18,12 +18,14 @@ On a circle both readings coincide. Lengths in metres, angles in radians.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 
 from gridshell.design.genes import QuarterGeometry
 
-FINAL_ANGLE_READINGS = ("polar", "parametric")
+FinalAngleReading = Literal["polar", "parametric"]
+FINAL_ANGLE_READINGS: tuple[str, ...] = get_args(FinalAngleReading)
 
 
 def check_final_angle_reading(reading: str) -> str:

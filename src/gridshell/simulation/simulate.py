@@ -15,6 +15,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field, replace
 from functools import partial
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,6 +37,10 @@ from gridshell.solvers.linalg import negative_curvature_direction, single_thread
 from gridshell.solvers.newton import NewtonSettings
 from gridshell.solvers.stability import NOT_AN_EQUILIBRIUM, StabilityCertificate, certify
 from gridshell.solvers.static import StaticSettings, solve_from_nearby, solve_static
+
+if TYPE_CHECKING:
+    from gridshell.design.design import Design
+    from gridshell.surfaces import Target
 
 
 @dataclass
@@ -119,17 +124,34 @@ def force_tolerance(network: RodNetwork, section: Section, rtol: float) -> float
 def simulate_network(
     network: RodNetwork,
     settings: SimulationSettings,
-    target=None,
+    target: Target | None = None,
     warm_start: SimulationResult | None = None,
     imperfection: Imperfection | None = None,
-):
-    """Buckle a rod network; ``target`` (optional) scores the shape.
+) -> SimulationResult:
+    """Buckle a rod network from its flat state onto its final boundary.
 
-    ``warm_start``: the result of a nearby design with the same network topology (same node
-    and edge count). The static solver then re-equilibrates from its shape in one Newton solve,
-    which keeps the new design on the same buckling branch (used by finite-difference
-    sensitivities); if topologies differ or that solve fails, the full protocol runs.
-    ``imperfection``: an extra seeded load or initial shape (see :class:`Imperfection`).
+    Parameters
+    ----------
+    network : RodNetwork
+        Nodes, rods and prescribed ends (footprint and final positions, m).
+    settings : SimulationSettings
+        Solver, model, joints, tolerances and bias.
+    target : Target, optional
+        Scores the final shape (eq. 22 and node-to-surface distances); without it
+        ``result.fit`` is None.
+    warm_start : SimulationResult, optional
+        The result of a nearby design with the same network topology (same node and edge
+        count). The static solver then re-equilibrates from its shape in one Newton solve,
+        which keeps the new design on the same buckling branch; if topologies differ or that
+        solve fails, the full protocol runs.
+    imperfection : Imperfection, optional
+        An extra seeded load or initial shape that selects another buckling branch.
+
+    Returns
+    -------
+    SimulationResult
+        Always returned, also when the solve fails: then ``converged`` is False, ``reason``
+        says why and the positions are the last accepted state (never NaN).
     """
     start = time.perf_counter()
     name, why = choose_model(settings.model, settings.section)
@@ -238,13 +260,29 @@ def _energies(model, joints: SpringJoints | None, q: np.ndarray) -> dict[str, fl
 
 
 def simulate(
-    design,
+    design: Design,
     settings: SimulationSettings | None = None,
     warm_start: SimulationResult | None = None,
     imperfection: Imperfection | None = None,
 ) -> SimulationResult:
-    """Forward simulation of a :class:`~gridshell.design.design.Design` (see
-    :func:`simulate_network` for ``warm_start`` and ``imperfection``)."""
+    """Forward simulation of a design: its flat grid buckled onto the final boundary.
+
+    Parameters
+    ----------
+    design : Design
+        Target, rod count and chromosome; its layout gives the rods and their ends.
+    settings : SimulationSettings, optional
+        Defaults to ``SimulationSettings()`` (static solver, centreline model where exact,
+        4 edges per grid cell).
+    warm_start, imperfection
+        See :func:`simulate_network`.
+
+    Returns
+    -------
+    SimulationResult
+        Positions (m), strains, energies (J), stability certificate, GC7, the fit to the
+        design's target, and a status with its reason.
+    """
     settings = settings or SimulationSettings()
     network = gridshell_network(
         design.layout, settings.nodes_per_cell, settings.min_end_fraction, settings.network_joint

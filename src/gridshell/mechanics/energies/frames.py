@@ -22,7 +22,9 @@ Transport between exactly antiparallel tangents rotates by pi about a determinis
 Units: positions and lengths in m, angles in rad, kappa_b dimensionless (2 tan(phi/2)).
 
 The energy kernels call the njit helpers of this module. numba's on-disk cache of a caller
-does not notice edits made here, so clear ``__pycache__`` after editing this file.
+does not notice edits made here, so clear ``__pycache__`` after editing this file. The module is
+a little longer than 400 lines because the frame kinematics and their first and second
+derivatives belong together: they are checked against each other by finite differences.
 """
 
 import numpy as np
