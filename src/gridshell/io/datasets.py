@@ -19,7 +19,9 @@ import scipy
 import xarray as xr
 
 import gridshell
+from gridshell.design.design import Design
 from gridshell.io.netcdf import cf_variable, fitness_units, gene_units, settings_json, to_json
+from gridshell.simulation import SimulationResult, SimulationSettings
 
 
 def _flag(dims, values, long_name: str) -> xr.Variable:
@@ -252,8 +254,27 @@ def _attrs(result, design, settings, reachability) -> dict:
     return attrs
 
 
-def simulation_dataset(result, design, settings) -> xr.Dataset:
-    """Dataset of one simulation of ``design`` with ``settings`` (SI units, no NaN)."""
+def simulation_dataset(
+    result: SimulationResult, design: Design, settings: SimulationSettings
+) -> xr.Dataset:
+    """The result dataset of one forward simulation.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        What :func:`gridshell.simulate` returned for ``design`` with ``settings``.
+    design : Design
+        The simulated design (genes, layout, constraint and reachability reports).
+    settings : SimulationSettings
+        The settings used, stored as JSON with their sha256.
+
+    Returns
+    -------
+    xarray.Dataset
+        Node positions, rods, strains, energies, fit to the target, status and stability, in SI
+        units with CF ``units``/``long_name``; provenance (code and library versions, settings,
+        target) in the attributes. Undefined quantities are omitted, never NaN.
+    """
     reachability = design.reachability()
     data = {
         **_geometry(result, design),

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from gridshell.design.design import Design
 from gridshell.mechanics.network import gridshell_network
 from gridshell.mechanics.symmetry import symmetry_group
 from gridshell.simulation.simulate import (
@@ -321,15 +322,38 @@ def _mark_mirror(
 
 
 def find_equilibria(
-    design,
+    design: Design,
     settings: SimulationSettings | None = None,
     imperfections: int = 4,
     seed: int = 0,
     energy_rtol: float = 1e-6,
     distance_tol: float = 1e-3,
 ) -> EquilibriumSearch:
-    """Distinct stable equilibria of a :class:`~gridshell.design.design.Design` reached by the
-    default simulation and by ``imperfections`` seeded random re-runs (plus bias down and off)."""
+    """Distinct stable equilibria a design can buckle into.
+
+    Parameters
+    ----------
+    design : Design
+        The design whose flat grid is buckled.
+    settings : SimulationSettings, optional
+        The default run's settings; the trials vary only the branch-selecting bias and
+        imperfections.
+    imperfections : int
+        Number of seeded random trials (smooth loads and initial offsets, taking turns) beside
+        the default run and the runs with the bias reversed and off.
+    seed : int
+        Seed of the first random trial; the same ``imperfections`` and ``seed`` give the same
+        answer, and a larger ``imperfections`` adds trials after the existing ones.
+    energy_rtol, distance_tol : float
+        Two results are one equilibrium when their energies agree to ``energy_rtol`` and no
+        node is more than ``distance_tol`` (m) from its counterpart.
+
+    Returns
+    -------
+    EquilibriumSearch
+        The equilibria (energy in J, lowest node, distance to the default result, the trials
+        that reached each, mirror relations) and which one the default run reached.
+    """
     settings = settings or SimulationSettings()
     network = gridshell_network(
         design.layout, settings.nodes_per_cell, settings.min_end_fraction, settings.network_joint
