@@ -18,13 +18,13 @@ import argparse
 import json
 from pathlib import Path
 
+from gridshell.reporting.accuracy_plots import write_accuracy_study
 from gridshell.studies.accuracy import (
     AccuracyStudy,
     choose_default,
     chosen_table,
     pareto_table,
     run_accuracy_study,
-    write_accuracy_study,
 )
 from gridshell.surfaces import PAPER_TARGETS
 

@@ -30,12 +30,12 @@ from gridshell.optimize.run import (
     progress_line,
     run_design,
 )
+from gridshell.reporting.joint_method_plots import write_solver_study
 from gridshell.simulation.simulate import MODELS, SOLVERS, SimulationSettings, simulate
 from gridshell.studies.joint_methods import (
     SolverStudy,
     run_solver_study,
     study_table,
-    write_solver_study,
 )
 from gridshell.surfaces import PAPER_TARGETS, paper_target
 
@@ -413,12 +413,12 @@ def _study_solvers(args) -> int:
 
 def _study_accuracy(args) -> int:
     """Speed against accuracy of one forward solve: run, write dataset, figures and tables."""
+    from gridshell.reporting.accuracy_plots import write_accuracy_study
     from gridshell.studies.accuracy import (
         AccuracyStudy,
         chosen_table,
         pareto_table,
         run_accuracy_study,
-        write_accuracy_study,
     )
 
     targets = tuple(args.targets) if args.targets else None

@@ -5,12 +5,12 @@ import pytest
 
 from gridshell.cli import main
 from gridshell.io.datasets import read_dataset
+from gridshell.reporting.joint_method_plots import plot_solver_study
 from gridshell.studies.joint_methods import (
     FAILED,
     OUTCOMES,
     WRONG,
     SolverStudy,
-    plot_solver_study,
     study_table,
 )
 

@@ -10,8 +10,7 @@ has no spring: it runs once per (dt, discretisation) and its result is repeated 
 Every run is compared with a reference at the same discretisation: the shared-node dynamic
 solve at the largest time step of the study, with step halving allowed and a force tolerance
 100 times tighter. It ends with the relaxation to a static equilibrium, so the time step only
-decides which branch is followed, not the accuracy of the end state (the shared-node run at the
-smallest time step lands within 1e-7 m of it; the dataset shows it). Outcomes:
+decides which branch is followed, not the accuracy of the end state. Outcomes:
 
 - *correct*: converged, and the largest node distance (per rod, at equal rest arc length,
   :func:`gridshell.simulation.comparison.node_distances`) to the reference or to one of its mirror
@@ -22,6 +21,8 @@ smallest time step lands within 1e-7 m of it; the dataset shows it). Outcomes:
 Mirror images count because the scene has the 8 symmetries of the square grid and the
 perfectly flat, symmetric grid buckles into one of several equivalent twins, picked by
 round-off (the node order differs between a spring network and a shared-node one).
+
+The figure and the files written are in :mod:`gridshell.reporting.joint_method_plots`.
 """
 
 from __future__ import annotations
@@ -33,30 +34,25 @@ from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from itertools import repeat
 from multiprocessing import get_context
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import xarray as xr
-from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
-from matplotlib.patches import Patch
 
 import gridshell
 from gridshell.design.design import paper_reference
 from gridshell.design.initial_guess import initial_quarter
 from gridshell.design.layout import GridLayout, build_layout
-from gridshell.io.datasets import cf_variable, to_json, write_dataset
+from gridshell.io import cf_variable, to_json
 from gridshell.mechanics.network import RodNetwork, gridshell_network
 from gridshell.mechanics.section import Section
-from gridshell.reporting.figures import save_figure
-from gridshell.simulation.comparison import mirror_node_distances
-from gridshell.simulation.simulate import (
+from gridshell.simulation import (
     JOINTS,
     SimulationResult,
     SimulationSettings,
     simulate_network,
 )
+from gridshell.simulation.comparison import mirror_node_distances
 from gridshell.solvers.dynamic import DynamicSettings
 
 FOOTPRINT_RADIUS = 0.5  # m
@@ -79,8 +75,8 @@ PAPER = paper_reference()["fig9_solver_comparison"]
 class SolverStudy:
     """What to run. ``spring_stiffness``: k_s / EI; ``time_steps`` in s; ``discretisations``:
     (name, nodes per cell) pairs; ``tolerance`` (m) separates correct from wrong; ``workers``
-    parallel processes. Defaults: the paper's grid, nodes per cell 5 and 13 giving 783 and 2031
-    shared-node DOFs (the paper: 800 and 2048)."""
+    parallel processes. Defaults: the paper's grid; nodes per cell 5 and 13, chosen to bring the
+    shared-node DOFs close to the paper's 800 and 2048."""
 
     spring_stiffness: tuple[float, ...] = tuple(float(k) for k in PAPER["spring_stiffness_over_EI"])
     time_steps: tuple[float, ...] = tuple(float(t) for t in PAPER["time_steps"])
@@ -318,51 +314,32 @@ def study_dataset(
             reason[cell] = result.reason
     names = [name for name, _ in study.discretisations]
     ref = [references[name] for name in names]
+    grid = ("method", "k_s", "dt", "discretisation")
+    per_run = {  # name: (values, units, long name) over the grid
+        "wall_time": (wall, "s", "wall-clock time of the run (to failure for failed runs)"),
+        "cpu_time": (cpu, "s", "CPU time of the run's process (to failure for failed runs)"),
+        "max_distance": (
+            distance,
+            "m",
+            "largest node distance to the reference or its nearest mirror image (NaN: failed run)",
+        ),
+        "joint_gap": (gap, "m", "largest distance between spring-joined nodes at the end"),
+        "dofs": (dofs, "1", "degrees of freedom of the model"),
+        "steps": (steps, "1", "time and relaxation steps taken"),
+        "reason": (reason.astype(str), "1", "solver status message"),
+    }
     data = {
         "outcome": cf_variable(
-            ("method", "k_s", "dt", "discretisation"),
+            grid,
             outcome,
             "1",
             "outcome of the run against the shared-node reference",
             flag_values=np.arange(3, dtype=np.int8),
             flag_meanings=" ".join(OUTCOMES),
         ),
-        "wall_time": cf_variable(
-            ("method", "k_s", "dt", "discretisation"),
-            wall,
-            "s",
-            "wall-clock time of the run (to failure for failed runs)",
-        ),
-        "cpu_time": cf_variable(
-            ("method", "k_s", "dt", "discretisation"),
-            cpu,
-            "s",
-            "CPU time of the run's process (to failure for failed runs)",
-        ),
-        "max_distance": cf_variable(
-            ("method", "k_s", "dt", "discretisation"),
-            distance,
-            "m",
-            "largest node distance to the reference or its nearest mirror image (NaN: failed run)",
-        ),
-        "joint_gap": cf_variable(
-            ("method", "k_s", "dt", "discretisation"),
-            gap,
-            "m",
-            "largest distance between spring-joined nodes at the end",
-        ),
-        "dofs": cf_variable(
-            ("method", "k_s", "dt", "discretisation"), dofs, "1", "degrees of freedom of the model"
-        ),
-        "steps": cf_variable(
-            ("method", "k_s", "dt", "discretisation"), steps, "1", "time and relaxation steps taken"
-        ),
-        "reason": cf_variable(
-            ("method", "k_s", "dt", "discretisation"),
-            reason.astype(str),
-            "1",
-            "solver status message",
-        ),
+    }
+    data |= {name: cf_variable(grid, *spec) for name, spec in per_run.items()}
+    data |= {
         "reference_wall_time": cf_variable(
             "discretisation",
             [r.result.wall_time for r in ref],
@@ -460,95 +437,3 @@ def study_table(ds: xr.Dataset) -> pd.DataFrame:
                         }
                     )
     return pd.DataFrame(rows)
-
-
-def plot_solver_study(ds: xr.Dataset) -> Figure:
-    """Fig. 9 style: per discretisation, grouped bars of wall time per (method, dt), one bar
-    per k_s; wrong runs hatched, failed runs marked x and infinity."""
-    names = list(ds.discretisation.values)
-    fig = Figure(figsize=(7.5 * len(names), 4.5), layout="constrained")
-    axes = fig.subplots(1, len(names), squeeze=False, sharey=True)[0]
-    for ax, name in zip(axes, names, strict=True):
-        _plot_panel(ax, ds.sel(discretisation=name))
-    axes[0].set_ylabel("wall time [s]")
-    colours = _stiffness_colours(ds.k_s.values)
-    handles = [Patch(color=c, label=f"k_s = {k:g} EI") for k, c in colours.items()]
-    handles += [
-        Patch(color="0.5", label="mapping (no spring)"),
-        Patch(facecolor="white", edgecolor="black", hatch="///", label="wrong shape"),
-        Line2D([], [], color="red", marker="x", linestyle="none", label="failed (∞)"),
-    ]
-    fig.legend(handles=handles, loc="outside right upper")
-    return fig
-
-
-def _stiffness_colours(k_values) -> dict:
-    palette = ["#4c72b0", "#55a868", "#dd8452", "#c44e52", "#8172b3", "#937860"]
-    return {float(k): palette[i % len(palette)] for i, k in enumerate(k_values)}
-
-
-def _plot_panel(ax, ds: xr.Dataset) -> None:
-    """Bars of one discretisation: groups (method, dt), bars k_s; failed runs as a red x at the
-    top of the axes."""
-    colours = _stiffness_colours(ds.k_s.values)
-    x, ticks, labels, failed_x, times = 0.0, [], [], [], []
-    for method in ds.method.values:
-        stiffness = ds.k_s.values if method != "shared" else ds.k_s.values[:1]
-        for dt in ds.dt.values:
-            first = x
-            for k_s in stiffness:
-                cell = ds.sel({"method": method, "k_s": k_s, "dt": dt})
-                code = int(cell.outcome)
-                colour = "0.5" if method == "shared" else colours[float(k_s)]
-                if code == FAILED:
-                    failed_x.append(x)
-                else:
-                    times.append(float(cell.wall_time))
-                    ax.bar(
-                        x,
-                        times[-1],
-                        width=0.8,
-                        color=colour,
-                        edgecolor="black",
-                        hatch="///" if code == WRONG else None,
-                    )
-                x += 1.0
-            ticks.append(0.5 * (first + x - 1.0))
-            labels.append(f"{_short_label(method)}\nΔt = {_decade(dt)} s")
-            x += 1.0 if len(stiffness) > 1 else 3.0  # room for the label of a lone bar
-    ax.set_yscale("log")
-    if times:
-        ax.set_ylim(10.0 ** np.floor(np.log10(min(times) / 2)), 8.0 * max(times))
-    top = ax.get_xaxis_transform()  # x in data, y in axes fraction
-    for fx in failed_x:
-        ax.plot(fx, 0.9, transform=top, marker="x", color="red", markersize=9)
-        ax.text(fx, 0.94, "∞", transform=top, ha="center", color="red")
-    ax.set_xticks(ticks, labels, fontsize=8)
-    spring = [m for m in ds.method.values if m != "shared"]
-    parts = [
-        f"{int(ds.dofs.sel({'method': m}).max())} DOF {label}"
-        for m, label in ((spring[0] if spring else None, "spring"), ("shared", "mapping"))
-        if m in ds.method.values
-    ]
-    ax.set_title(f"{ds.discretisation.values}: {', '.join(parts)}", fontsize=9)
-
-
-def _decade(value: float) -> str:
-    """Compact scientific text, e.g. 1e-3."""
-    mantissa, exponent = f"{value:.0e}".split("e")
-    return f"{mantissa}e{int(exponent)}"
-
-
-def _short_label(method: str) -> str:
-    return METHOD_LABELS[str(method)].split(" (")[0]
-
-
-def write_solver_study(ds: xr.Dataset, out_dir) -> list[Path]:
-    """Write the dataset (``solvers.nc``) and the figure (``solvers.png``, ``.pdf``) into
-    ``out_dir``, each atomically; returns the paths."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = [write_dataset(ds, out_dir / "solvers.nc")]
-    return paths + save_figure(
-        plot_solver_study(ds), [out_dir / "solvers.png", out_dir / "solvers.pdf"]
-    )
