@@ -1,6 +1,7 @@
 """Command line: simulate one design, the Table 2 designs, and clean errors on bad input."""
 
 import json
+import logging
 import subprocess
 import sys
 
@@ -10,7 +11,7 @@ import pytest
 from gridshell import cli
 from gridshell.design.design import paper_reference
 from gridshell.design.initial_guess import initial_genes
-from gridshell.io.datasets import read_dataset
+from gridshell.io import read_dataset
 from gridshell.surfaces import PAPER_TARGETS, paper_target
 
 HEMISPHERE = ",".join(str(g) for g in paper_reference()["table2_optimal_chromosomes"]["hemisphere"])
@@ -57,7 +58,7 @@ def test_simulate_without_genes_uses_the_area_based_guess(tmp_path, capsys):
     np.testing.assert_allclose(ds.genes.values, initial_genes(paper_target("semi-ellipsoid"), 5))
 
 
-def test_paper_table2_prints_four_rows_and_writes_four_files(tmp_path, capsys):
+def test_paper_table2_prints_four_rows_and_writes_four_datasets_and_the_table(tmp_path, capsys):
     assert (
         cli.main(
             ["simulate", "--paper-table2", "--nodes-per-cell", "2", "--out-dir", str(tmp_path)]
@@ -68,7 +69,8 @@ def test_paper_table2_prints_four_rows_and_writes_four_files(tmp_path, capsys):
     rows = [line for line in lines if line.split() and line.split()[0] in PAPER_TARGETS]
     assert [row.split()[0] for row in rows] == list(PAPER_TARGETS)
     assert "paper fitness" in lines[0] and "mean dist [mm]" in lines[0]
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f"{n}.nc" for n in PAPER_TARGETS)
+    written = sorted(p.name for p in tmp_path.iterdir())
+    assert written == sorted([*(f"{n}.nc" for n in PAPER_TARGETS), "table2.md"])
 
 
 @pytest.mark.parametrize(
@@ -149,3 +151,25 @@ def test_bad_imperfection_options_exit_2(argv, named, capsys):
         cli.main(["simulate", *argv])
     assert stop.value.code == 2
     assert named in capsys.readouterr().err.splitlines()[-1]
+
+
+def test_log_records_go_to_stderr_warnings_by_default_info_with_verbose(monkeypatch, capsys):
+    def command(args):
+        log = logging.getLogger("gridshell.optimize.run")
+        log.info("an event")
+        log.warning("a warning")
+        print("result")
+        return 0
+
+    monkeypatch.setattr(cli, "cmd_simulate", command)
+    handlers = list(logging.getLogger().handlers)
+    assert cli.main(["simulate", "--target", "hemisphere"]) == 0
+    quiet = capsys.readouterr()
+    assert quiet.out == "result\n"
+    assert "a warning" in quiet.err and "an event" not in quiet.err
+    assert cli.main(["-v", "simulate", "--target", "hemisphere"]) == 0
+    verbose = capsys.readouterr()
+    assert verbose.out == "result\n"
+    assert "INFO gridshell.optimize.run: an event" in verbose.err
+    assert logging.getLogger().handlers == handlers  # main() leaves logging as it found it
+    assert "--verbose" in cli.build_parser().format_help()

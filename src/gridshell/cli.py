@@ -3,13 +3,21 @@
 Each subcommand has a ``_add_<name>`` function that registers its arguments and a ``cmd_<name>``
 function that runs it. Invalid input (a ``ValueError`` from the library or from parsing) ends
 the program with a one-line message on stderr and exit code 2, like argparse's own errors.
+Results go to stdout; the library's log records go to stderr (warnings, or with ``-v`` the
+run events too: start, resume, restarts, stop, refinement, worker pool).
+
+The module is longer than 400 lines because it registers the options of every subcommand, each
+``_add_<name>`` beside its ``cmd_<name>``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import logging
 import math
+from collections.abc import Iterator
 from pathlib import Path
 
 import pandas as pd
@@ -18,20 +26,21 @@ from gridshell.design.design import Design, paper_design, paper_reference
 from gridshell.design.genes import rods_per_direction
 from gridshell.design.initial_guess import initial_genes
 from gridshell.design.layout import FINAL_ANGLE_READINGS
-from gridshell.io.datasets import flag_text, result_summary, simulation_dataset, write_dataset
+from gridshell.io import simulation_dataset, write_dataset
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import best_path
 from gridshell.optimize.run import (
-    DESIGN_SIGMA0,
     OPTIMIZERS,
+    default_settings,
     design_summary,
     progress_line,
     run_design,
 )
 from gridshell.reporting.joint_method_plots import write_solver_study
-from gridshell.simulation.simulate import MODELS, SOLVERS, SimulationSettings, simulate
+from gridshell.reporting.summary import flag_text, result_summary
+from gridshell.simulation import MODELS, SOLVERS, SimulationSettings, simulate
 from gridshell.studies.joint_methods import (
     SolverStudy,
     run_solver_study,
@@ -170,7 +179,7 @@ def cmd_simulate(args) -> int:
         result = search.default
     ds = simulation_dataset(result, design, settings)
     if search is not None:
-        from gridshell.io.datasets import to_json
+        from gridshell.io import to_json
 
         ds.attrs["equilibria"] = to_json(search.records())
     written = write_dataset(ds, args.out) if args.out else None
@@ -264,7 +273,7 @@ def _search_settings(args) -> tuple[GASettings | None, CMAESSettings | None]:
                 "--max-evaluations applies to --optimizer cmaes; the GA's budget is "
                 "--max-generations"
             )
-        base = GASettings.paper() if args.profile == "paper" else GASettings.default()
+        base = GASettings.paper() if args.profile == "paper" else default_settings("ga")
         changes = {"population_size": args.population, "max_generations": args.max_generations}
         return _override(base, changes), None
     if args.profile == "paper":
@@ -274,7 +283,7 @@ def _search_settings(args) -> tuple[GASettings | None, CMAESSettings | None]:
             "--max-generations applies to --optimizer ga; the CMA-ES budget is --max-evaluations"
         )
     changes = {"population_size": args.population, "max_evaluations": args.max_evaluations}
-    return None, _override(CMAESSettings(sigma0=DESIGN_SIGMA0), changes)
+    return None, _override(default_settings("cmaes"), changes)
 
 
 def cmd_design(args) -> int:
@@ -515,6 +524,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gridshell", description="Inverse design of elastic gridshells."
     )
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="log the library's run events (start, resume, restarts, stop, refinement, "
+        "worker pool) to stderr; without it only warnings are logged",
+    )
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="command")
     _add_simulate(subparsers)
     _add_design(subparsers)
@@ -526,7 +542,25 @@ def main(argv=None) -> int:
     """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    with _log_to_stderr(args.verbose):
+        try:
+            return args.func(args)
+        except ValueError as exc:
+            parser.exit(2, f"{parser.prog} {args.command}: error: {exc}\n")
+
+
+@contextlib.contextmanager
+def _log_to_stderr(verbose: bool) -> Iterator[None]:
+    """While the block runs, log records go to stderr: gridshell's from INFO with ``verbose``,
+    else from WARNING; other libraries' from WARNING (the root logger's default level)."""
+    handler = logging.StreamHandler()
+    handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+    package = logging.getLogger("gridshell")
+    previous = package.level
+    logging.getLogger().addHandler(handler)
+    package.setLevel(logging.INFO if verbose else logging.WARNING)
     try:
-        return args.func(args)
-    except ValueError as exc:
-        parser.exit(2, f"{parser.prog} {args.command}: error: {exc}\n")
+        yield
+    finally:
+        logging.getLogger().removeHandler(handler)
+        package.setLevel(previous)

@@ -1,5 +1,6 @@
 """CMA-ES wrapper: cost against the paper's GA, infeasible designs, restarts, exact resume."""
 
+import logging
 import math
 import pickle
 from dataclasses import replace
@@ -95,18 +96,23 @@ def test_nothing_feasible_ends_each_run_as_flat_fitness():
     assert es.best_x is None and es.best_f == np.inf
 
 
-def test_restarts_double_the_population():
+def test_restarts_double_the_population_and_are_logged(caplog):
     settings = CMAESSettings(restarts=2, tolx=1e-3, tolfun=1e-6, max_evaluations=5000)
     es = CMAES(LOWER, UPPER, settings, 2, INITIAL)
     sizes = []
-    while not es.stopped:
-        x = es.ask()
-        sizes.append(len(x))
-        es.tell(sphere(x))
+    with caplog.at_level(logging.INFO, logger="gridshell.optimize.cmaes"):
+        while not es.stopped:
+            x = es.ask()
+            sizes.append(len(x))
+            es.tell(sphere(x))
     lam = 4 + int(3 * math.log(6))
     assert sorted(set(sizes)) == [lam, 2 * lam, 4 * lam] and sizes == sorted(sizes)
     assert es.restarts_done == 2 and es.stop_reason.endswith("(after 2 restarts)")
     assert es.evaluations == sum(sizes) and es.generation == len(sizes) - 1
+    restarts = [r.getMessage() for r in caplog.records if r.levelno == logging.INFO]
+    assert len(restarts) == 2
+    assert restarts[0].startswith("CMA-ES restart 1 of 2 after generation")
+    assert f"population {2 * lam}, from the best point" in restarts[0]
 
 
 def test_budget_is_respected_up_to_one_population():

@@ -1,6 +1,7 @@
 """Design runs: history file, same result for 1 and 2 workers, kill-and-resume, refinement, CLI."""
 
 import json
+import logging
 
 import numpy as np
 import pytest
@@ -9,14 +10,14 @@ import gridshell.optimize.refine as refine_module
 from gridshell import cli
 from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.design import Design, paper_design
-from gridshell.io.datasets import read_dataset
+from gridshell.io import read_dataset
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessEvaluator, FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import best_path, read_history
 from gridshell.optimize.refine import RefineSettings, refine, shape_residual
 from gridshell.optimize.run import gene_bounds, rod_scaled_sigma0, run_design
-from gridshell.simulation.simulate import SimulationSettings, simulate
+from gridshell.simulation import SimulationSettings, simulate
 
 FITNESS = FitnessSettings(simulation=SimulationSettings(nodes_per_cell=2))
 TABLE2 = paper_design("hemisphere")
@@ -100,20 +101,30 @@ def test_the_elites_are_not_simulated_again(ga_run):
     assert int(ds.n_simulations[-1]) <= simulated_at_most < 3 * 8
 
 
-def test_two_workers_give_the_same_history(ga_run, tmp_path):
+def test_two_workers_give_the_same_history(ga_run, tmp_path, caplog):
     _, one = ga_run
-    run(tmp_path / "two.nc", workers=2)
+    with caplog.at_level(logging.INFO, logger="gridshell"):
+        run(tmp_path / "two.nc", workers=2)
     assert_same_history(read_dataset(tmp_path / "two.nc"), one)
+    assert "starting 2 simulation worker processes (spawn) for hemisphere, 10 rods" in [
+        r.getMessage() for r in caplog.records
+    ]
 
 
-def test_kill_and_resume_gives_the_uninterrupted_result(ga_run, tmp_path, monkeypatch):
+def test_kill_and_resume_gives_the_uninterrupted_result(ga_run, tmp_path, caplog):
     outcome, full = ga_run
     path = tmp_path / "killed.nc"
     with pytest.raises(Killed):
         run(path, progress=kill_after(1))
     partial = read_dataset(path)
     assert partial.sizes["generation"] == 2 and partial.attrs["status"] == "running"
-    resumed = run(path)
+    with caplog.at_level(logging.INFO, logger="gridshell.optimize.run"):
+        resumed = run(path)
+    start, resume, stop = (r.getMessage() for r in caplog.records)
+    assert start.startswith("design run: target hemisphere, 10 rods, optimizer ga, seed 1")
+    assert "budget at most 2 generations of 8" in start
+    assert resume == f"resuming from {path} after generation 1 (2 generations read)"
+    assert stop.startswith("ga stopped after 3 generations") and "max_generations" in stop
     assert resumed.resumed_generations == 2
     np.testing.assert_array_equal(resumed.genes, outcome.genes)
     assert resumed.fitness == outcome.fitness
@@ -178,7 +189,7 @@ def test_residual_length_does_not_depend_on_the_node_count():
     assert shape_residual(a, TARGET, 8).shape == shape_residual(b, TARGET, 8).shape == (80,)
 
 
-def test_refinement_does_not_worsen_a_valid_design_and_counts_its_simulations(monkeypatch):
+def test_refinement_does_not_worsen_a_valid_design_and_counts_its_simulations(monkeypatch, caplog):
     calls = []
 
     def counting(design, settings=None, warm_start=None):
@@ -190,7 +201,10 @@ def test_refinement_does_not_worsen_a_valid_design_and_counts_its_simulations(mo
     ev = FitnessEvaluator(TARGET, 5, FITNESS)
     start_fitness = ev.evaluate(start)[0][0]
     lower, upper = gene_bounds(TABLE2.gene_names, FITNESS.constraints)
-    out = refine(ev, start, lower, upper, RefineSettings(max_evaluations=3))
+    with caplog.at_level(logging.INFO, logger="gridshell.optimize.refine"):
+        out = refine(ev, start, lower, upper, RefineSettings(max_evaluations=3))
+    verdict = "accepted" if out.accepted else "rejected"
+    assert caplog.records[-1].getMessage().startswith(f"refinement {verdict}: start fitness")
     assert out.start_fitness == start_fitness and np.isfinite(start_fitness)
     assert out.fitness <= out.start_fitness
     if out.accepted:
@@ -203,6 +217,7 @@ def test_cli_design_runs_end_to_end(tmp_path, capsys):
     out = tmp_path / "design.nc"
     code = cli.main(
         [
+            "--verbose",
             "design",
             "--target",
             "hemisphere",
@@ -221,7 +236,11 @@ def test_cli_design_runs_end_to_end(tmp_path, capsys):
         ]
     )
     assert code == 0
-    lines = capsys.readouterr().out.splitlines()
+    captured = capsys.readouterr()
+    lines = captured.out.splitlines()
+    assert not any(line.startswith("INFO") for line in lines)  # the log goes to stderr
+    assert "INFO gridshell.optimize.run: design run: target hemisphere" in captured.err
+    assert "ga stopped after 2 generations" in captured.err
     progress = [line for line in lines if line.startswith("generation")]
     assert len(progress) == 2 and "best fitness" in progress[0] and "simulations" in progress[0]
     assert any(line.startswith("best fitness (eq. 22)") for line in lines)

@@ -8,7 +8,7 @@ import pytest
 import gridshell.optimize.evaluation as evaluation
 from gridshell.design.design import paper_design
 from gridshell.optimize.evaluation import STAGE_PENALTY, FitnessEvaluator, FitnessSettings
-from gridshell.simulation.simulate import SimulationSettings, simulate
+from gridshell.simulation import SimulationSettings, simulate
 
 FAST = SimulationSettings(nodes_per_cell=2)
 TABLE2 = paper_design("hemisphere")
@@ -69,7 +69,7 @@ def test_graded_values_rank_infeasible_designs_by_stage_behind_feasible_ones():
 
 def test_a_valid_design_scores_eq22_of_its_simulation(counted):
     fitness, reasons, ran = evaluator().evaluate(TABLE2.genes)
-    expected = simulate(TABLE2, FAST).error.fitness
+    expected = simulate(TABLE2, FAST).fit.fitness
     assert reasons == ["ok"] and ran == 1 and len(counted) == 1
     assert fitness[0] == expected
 
@@ -82,7 +82,7 @@ def _shape(z_min: float, max_strain: float) -> SimpleNamespace:
         gc7_ok=z_min >= 0,
         z_min=z_min,
         max_strain=max_strain,
-        error=SimpleNamespace(equivalent_radius=0.5, fitness=0.01),
+        fit=SimpleNamespace(equivalent_radius=0.5, fitness=0.01),
     )
 
 
@@ -125,7 +125,7 @@ def test_the_shape_penalty_weight_scales_the_excess_and_must_be_positive():
 
 def test_a_shape_without_a_finite_fitness_keeps_the_band_value():
     outcome = _shape(-0.005, 0.005)
-    outcome.error.fitness = np.nan
+    outcome.fit.fitness = np.nan
     rejected = evaluation.check_result(outcome, FitnessSettings())
     assert rejected.graded == pytest.approx(10.0 + 1.0 / 2.0)
 

@@ -35,9 +35,11 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import pickle
 from dataclasses import asdict, dataclass
+from typing import Literal, get_args
 
 import cma
 import numpy as np
@@ -51,7 +53,11 @@ from gridshell.optimize.protocol import (
     validate_seed,
 )
 
-RESTART_FROM = ("best", "initial")
+logger = logging.getLogger(__name__)
+
+#: Where an IPOP restart starts: the best point so far or the initial chromosome.
+RestartFrom = Literal["best", "initial"]
+RESTART_FROM: tuple[str, ...] = get_args(RestartFrom)
 
 
 @dataclass(frozen=True)
@@ -71,7 +77,7 @@ class CMAESSettings:
     restarts: int = 2
     tolfun: float = 1e-9
     tolx: float = 1e-8
-    restart_from: str = "best"
+    restart_from: RestartFrom = "best"
 
     def __post_init__(self):
         if not (np.isfinite(self.sigma0) and 0 < self.sigma0 <= 1):
@@ -176,6 +182,13 @@ class CMAES(AskTellOptimiser):
         self._es.tell(list(self._pending), list(self._penalised(f)))
         self._generation += 1
         self._evaluations += f.size
+        logger.debug(
+            "CMA-ES generation %d: best %.5g, step %.3g (scaled genes), %d evaluations",
+            self._generation,
+            self._best_f,
+            self._es.sigma,
+            self._evaluations,
+        )
         self._after_generation()
         if not self.stopped:
             self._pending = self._sample()
@@ -274,16 +287,29 @@ class CMAES(AskTellOptimiser):
             and "maxfevals" not in conditions
             and (self._restarts_done < self.settings.restarts)
         ):
-            self._restart()
+            self._restart(_conditions_text(conditions))
             return
         if "maxfevals" in conditions:
             conditions["maxfevals"] = self.settings.max_evaluations
-        reason = "; ".join(f"{key}={value}" for key, value in conditions.items())
-        self._stop_reason = f"{reason} (after {self._restarts_done} restarts)"
+        self._stop_reason = f"{_conditions_text(conditions)} (after {self._restarts_done} restarts)"
         self._pending = None
 
-    def _restart(self) -> None:
+    def _restart(self, why: str) -> None:
         self._restarts_done += 1
         self._population_size *= 2
         use_best = self.settings.restart_from == "best" and self._best_u is not None
+        logger.info(
+            "CMA-ES restart %d of %d after generation %d (%s): population %d, from the %s point",
+            self._restarts_done,
+            self.settings.restarts,
+            self._generation,
+            why,
+            self._population_size,
+            "best" if use_best else "initial",
+        )
         self._es = self._new_strategy(self._best_u if use_best else self._x0)
+
+
+def _conditions_text(conditions: dict) -> str:
+    """cma's ``stop()`` conditions as ``key=value`` items joined by ``"; "``."""
+    return "; ".join(f"{key}={value}" for key, value in conditions.items())

@@ -14,7 +14,7 @@ Checks, in order; the first one that fails gives ``+inf`` and its reason:
 6. GC7, no node below the ground, and the largest axial strain at most ``strain_limit``
    (both are checked; the reason names each one violated).
 
-A design passing all of them scores eq. (22) (``SimulationResult.error.fitness``, R_eq text
+A design passing all of them scores eq. (22) (``SimulationResult.fit.fitness``, R_eq text
 reading) and the reason ``"ok"``.
 
 **Graded values.** Optimisers that must rank infeasible designs (CMA-ES, methods that need
@@ -63,6 +63,7 @@ identical for any worker count.
 
 from __future__ import annotations
 
+import logging
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
@@ -73,8 +74,10 @@ import numpy as np
 from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.design import Design
 from gridshell.design.genes import check_rods_per_direction, gene_count
-from gridshell.design.layout import check_final_angle_reading
-from gridshell.simulation.simulate import SimulationResult, SimulationSettings, simulate
+from gridshell.design.layout import FinalAngleReading, check_final_angle_reading
+from gridshell.simulation import SimulationResult, SimulationSettings, simulate
+
+logger = logging.getLogger(__name__)
 
 OK = "ok"
 
@@ -108,7 +111,7 @@ class FitnessSettings:
     require_stable: bool = True
     constraints: ConstraintSettings = field(default_factory=ConstraintSettings)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
-    final_angle_reading: str = "polar"
+    final_angle_reading: FinalAngleReading = "polar"
     graded: bool | None = None
     shape_penalty_weight: float = 1.0
 
@@ -162,11 +165,11 @@ def check_result(result: SimulationResult, settings: FitnessSettings) -> Evaluat
     reasons, measure = [], 0.0
     if not result.gc7_ok:
         reasons.append(f"GC7: node below the ground, z_min = {result.z_min:.4g} m")
-        measure += -result.z_min / (settings.strain_limit * result.error.equivalent_radius)
+        measure += -result.z_min / (settings.strain_limit * result.fit.equivalent_radius)
     if result.max_strain > settings.strain_limit:
         reasons.append(f"strain {result.max_strain:.4g} above the limit {settings.strain_limit:g}")
         measure += result.max_strain / settings.strain_limit - 1.0
-    fitness = float(result.error.fitness)
+    fitness = float(result.fit.fitness)
     if reasons:
         rejected = _reject("shape", "; ".join(reasons), measure, simulated=True)
         if not np.isfinite(fitness):
@@ -283,6 +286,12 @@ class FitnessEvaluator:
 
     def _executor(self) -> ProcessPoolExecutor:
         if self._pool is None:
+            logger.info(
+                "starting %d simulation worker processes (spawn) for %s, %d rods",
+                self.workers,
+                self.target.name,
+                2 * self.n,
+            )
             self._pool = ProcessPoolExecutor(
                 max_workers=self.workers,
                 mp_context=multiprocessing.get_context("spawn"),

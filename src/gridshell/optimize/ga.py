@@ -72,12 +72,17 @@ after G generations" means ``generation == G`` with ``G + 1`` populations evalua
   generations" test is implied by the average-change test for finite scores and is not repeated.
 
 ``stop_reason`` starts with the test's name (``max_generations`` or ``stall``) and a colon.
+
+The module is longer than 400 lines because it specifies MATLAB's algorithm in full, here,
+beside the operators that implement each step.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import asdict, dataclass
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -91,7 +96,11 @@ from gridshell.optimize.protocol import (
     validate_seed,
 )
 
-STALL_TESTS = ("average_change", "geometric_weighted")
+logger = logging.getLogger(__name__)
+
+#: MATLAB's ``StallTest`` options (module docstring, "Stopping").
+StallTest = Literal["average_change", "geometric_weighted"]
+STALL_TESTS: tuple[str, ...] = get_args(StallTest)
 MIN_STEP = math.sqrt(np.finfo(float).eps)
 MAX_STEP = 1.0
 
@@ -122,7 +131,7 @@ class GASettings:
     max_stall_generations: int = 50
     function_tolerance: float = 1e-6
     initial_spread: float | None = 0.05
-    stall_test: str = "average_change"
+    stall_test: StallTest = "average_change"
 
     def __post_init__(self):
         for name in ("population_size", "max_generations", "max_stall_generations"):
@@ -318,7 +327,7 @@ def _halved_step(step: float, t_max: np.ndarray) -> np.ndarray:
     return np.where(t_max > 0, t, 0.0)
 
 
-def stall_change(best: np.ndarray, window: int, test: str) -> float:
+def stall_change(best: np.ndarray, window: int, test: StallTest) -> float:
     """MATLAB's change measure of the per-generation best ``best[k] = B_{k+1}`` (generations
     1..G); +inf while ``G <= window`` or the window holds a non-finite best."""
     if len(best) <= window:
@@ -416,6 +425,12 @@ class GeneticAlgorithm(AskTellOptimiser):
         self._stop_reason = self._check_stop()
         if not self.stopped:
             self._population = self._breed(self._population, f)
+        logger.debug(
+            "GA generation %d: best %.5g, next mutation step %.3g (scaled genes)",
+            self._generation,
+            self._best_f,
+            self._step,
+        )
 
     # persistence
 

@@ -40,13 +40,7 @@ import numpy as np
 import xarray as xr
 
 import gridshell
-from gridshell.io.datasets import (
-    cf_variable,
-    fitness_units,
-    gene_units,
-    read_dataset,
-    write_dataset,
-)
+from gridshell.io import cf_variable, fitness_units, gene_units, read_dataset, write_dataset
 
 STATE = "optimizer_state"
 
@@ -196,7 +190,7 @@ class History:
         }
 
     def write(self, path, state: bytes, final: dict | None = None) -> Path:
-        """Write the dataset atomically (see :func:`gridshell.io.datasets.write_dataset`)."""
+        """Write the dataset atomically (see :func:`gridshell.io.netcdf.write_dataset`)."""
         return write_dataset(self.dataset(state, final), path)
 
 

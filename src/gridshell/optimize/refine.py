@@ -30,7 +30,9 @@ fitness is not worse than the start's. Every forward simulation is counted.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -43,9 +45,13 @@ from gridshell.optimize.evaluation import (
     check_design,
     check_result,
 )
-from gridshell.simulation.simulate import SimulationResult, simulate
+from gridshell.simulation import SimulationResult, simulate
 
-LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
+logger = logging.getLogger(__name__)
+
+#: ``scipy.optimize.least_squares`` losses.
+Loss = Literal["linear", "soft_l1", "huber", "cauchy", "arctan"]
+LOSSES: tuple[str, ...] = get_args(Loss)
 
 
 @dataclass(frozen=True)
@@ -60,7 +66,7 @@ class RefineSettings:
     max_evaluations: int = 20
     fd_step: float = 1e-4
     tolerance: float = 1e-8
-    loss: str = "soft_l1"
+    loss: Loss = "soft_l1"
     loss_scale: float = 0.05
 
     def __post_init__(self):
@@ -210,6 +216,7 @@ def refine(
     r0 = shape_residual(base, evaluator.target, settings.samples_per_rod)
     cost_start = 0.5 * float(np.sum(r0**2))
     if start.reason != OK:
+        logger.info("refinement skipped: the start design is not valid (%s)", start.reason)
         return RefineOutcome(
             x0,
             start.fitness,
@@ -245,6 +252,15 @@ def refine(
     fitness, reasons, _ = evaluator.evaluate(np.array(candidates))
     k = int(np.argmin(fitness))
     accepted = bool(reasons[k] == OK and fitness[k] <= start.fitness)
+    logger.info(
+        "refinement %s: start fitness %.5g, candidate %.5g (%s); %d Jacobians; %s",
+        "accepted" if accepted else "rejected",
+        start.fitness,
+        fitness[k],
+        reasons[k],
+        int(solution.njev or 0),
+        solution.message,
+    )
     return RefineOutcome(
         start_genes=x0,
         start_fitness=start.fitness,

@@ -13,15 +13,21 @@ generation: the optimiser is rebuilt from its saved state and the evaluator's ca
 so no design is simulated again and the result equals that of an uninterrupted run. A history
 of another configuration is refused, naming the differences, unless ``overwrite=True``. The
 worker count and the refinement are not part of the configuration.
+
+The module is longer than 400 lines because the stages of a run (resume check, generation
+loop, refinement, final files, summary) share one session's state; the optimisers, the fitness,
+the history and the refinement have their own modules.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -29,7 +35,7 @@ from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.design import Design
 from gridshell.design.genes import check_rods_per_direction, gene_names, half_count
 from gridshell.design.initial_guess import initial_genes
-from gridshell.io.datasets import simulation_dataset, to_json, write_dataset
+from gridshell.io import simulation_dataset, to_json, write_dataset
 from gridshell.optimize.cmaes import CMAES, CMAESSettings
 from gridshell.optimize.evaluation import FitnessEvaluator, FitnessSettings
 from gridshell.optimize.ga import GASettings, GeneticAlgorithm
@@ -42,11 +48,16 @@ from gridshell.optimize.history import (
     read_history,
     unpack_state,
 )
+from gridshell.optimize.protocol import AskTellOptimiser
 from gridshell.optimize.refine import RefineOutcome, RefineSettings
 from gridshell.optimize.refine import refine as refine_design
-from gridshell.simulation.simulate import simulate
+from gridshell.simulation import simulate
 
-OPTIMIZERS = {"ga": GeneticAlgorithm, "cmaes": CMAES}
+logger = logging.getLogger(__name__)
+
+#: Optimisers a design run can use: "ga" the paper's genetic algorithm, "cmaes" CMA-ES.
+OptimizerName = Literal["ga", "cmaes"]
+OPTIMIZERS: dict[OptimizerName, type[AskTellOptimiser]] = {"ga": GeneticAlgorithm, "cmaes": CMAES}
 
 
 @dataclass(frozen=True)
@@ -108,7 +119,7 @@ def gene_bounds(names, constraints: ConstraintSettings) -> tuple[np.ndarray, np.
 
 
 def run_config(
-    target, n: int, optimizer: str, seed: int, settings, fitness: FitnessSettings
+    target, n: int, optimizer: OptimizerName, seed: int, settings, fitness: FitnessSettings
 ) -> dict:
     """Everything that determines the search, as compared on resume."""
     return {
@@ -168,21 +179,38 @@ def rod_scaled_sigma0(sigma0: float, n: int) -> float:
     return float(sigma0) * 2.0 / (half_count(n) - 1)
 
 
-def _optimizer_settings(optimizer: str, n: int, ga_settings, cmaes_settings):
-    """The optimiser's settings; the CMA-ES step scaled to the rod count
-    (:func:`rod_scaled_sigma0`), so that the run records the step it used."""
+def default_settings(optimizer: OptimizerName) -> GASettings | CMAESSettings:
+    """Settings of a design run given none: :meth:`GASettings.default` for the GA, and for
+    CMA-ES :class:`CMAESSettings` with ``sigma0 = DESIGN_SIGMA0`` (the step for 10 rods, scaled
+    to the rod count by the run)."""
     if optimizer not in OPTIMIZERS:
         raise ValueError(f"unknown optimizer {optimizer!r} (valid: {', '.join(OPTIMIZERS)})")
+    return GASettings.default() if optimizer == "ga" else CMAESSettings(sigma0=DESIGN_SIGMA0)
+
+
+def _optimizer_settings(optimizer: OptimizerName, n: int, ga_settings, cmaes_settings):
+    """The optimiser's settings; the CMA-ES step scaled to the rod count
+    (:func:`rod_scaled_sigma0`), so that the run records the step it used."""
+    defaults = default_settings(optimizer)
     if optimizer == "ga":
-        return ga_settings or GASettings.default()
-    settings = cmaes_settings or CMAESSettings(sigma0=DESIGN_SIGMA0)
+        return ga_settings or defaults
+    settings = cmaes_settings or defaults
     return replace(settings, sigma0=rod_scaled_sigma0(settings.sigma0, n))
+
+
+def _budget(settings: GASettings | CMAESSettings) -> str:
+    """The search budget of ``settings`` in words (for the log)."""
+    if isinstance(settings, GASettings):
+        return f"at most {settings.max_generations} generations of {settings.population_size}"
+    return f"{settings.max_evaluations} evaluations, {settings.restarts} restarts"
 
 
 def _resume(out, overwrite: bool, config: str) -> tuple[list[GenerationRecord], bytes | None]:
     """Records and state of an existing history of this configuration (none for a fresh run)."""
     if out is None or overwrite or not Path(out).exists():
         if out is not None:
+            if Path(out).exists():
+                logger.info("replacing the history %s (overwrite)", out)
             best_path(out).unlink(missing_ok=True)
         return [], None
     try:
@@ -235,21 +263,21 @@ class _Session:
         )
         if self.out is not None:
             self.history.write(self.out, self.state())
+        best, _ = self.history.best()
+        report = GenerationReport(
+            self.history.generations - 1,
+            len(fitness),
+            int(np.isfinite(fitness).sum()),
+            best,
+            self.n_simulations,
+            self.elapsed,
+        )
+        logger.debug("%s", progress_line(report))
         if self.progress is not None:
-            best, _ = self.history.best()
-            self.progress(
-                GenerationReport(
-                    self.history.generations - 1,
-                    len(fitness),
-                    int(np.isfinite(fitness).sum()),
-                    best,
-                    self.n_simulations,
-                    self.elapsed,
-                )
-            )
+            self.progress(report)
 
 
-def _restore(optimizer: str, state: bytes, evaluator: FitnessEvaluator):
+def _restore(optimizer: OptimizerName, state: bytes, evaluator: FitnessEvaluator):
     """The optimiser saved in ``state``; its fitness cache goes back into ``evaluator``."""
     opt_state, cache = unpack_state(state)
     evaluator.load_cache(cache)
@@ -269,7 +297,7 @@ def _final_design(session: _Session, lower, upper, refine_settings: RefineSettin
 def run_design(
     target,
     n: int,
-    optimizer: str = "ga",
+    optimizer: OptimizerName = "ga",
     seed: int = 0,
     workers: int = 1,
     out: Path | str | None = None,
@@ -304,7 +332,24 @@ def run_design(
         "optimizer": optimizer,
         "seed": np.int64(seed),
     }
+    logger.info(
+        "design run: target %s, %d rods, optimizer %s, seed %d, budget %s, %d worker(s)%s",
+        target.name,
+        2 * n,
+        optimizer,
+        seed,
+        _budget(settings),
+        workers,
+        f", history {out}" if out is not None else "",
+    )
     records, state = _resume(out, overwrite, config)
+    if records:
+        logger.info(
+            "resuming from %s after generation %d (%d generations read)",
+            out,
+            len(records) - 1,
+            len(records),
+        )
     with FitnessEvaluator(target, n, fitness_settings, workers) as evaluator:
         if state is None:
             start = np.clip(
@@ -326,6 +371,13 @@ def run_design(
         )
         while not opt.stopped:
             session.generation()
+        logger.info(
+            "%s stopped after %d generations, best fitness %.5g: %s",
+            optimizer,
+            session.history.generations,
+            session.history.best()[0],
+            opt.stop_reason,
+        )
         search_sims = session.n_simulations
         genes, refinement = _final_design(
             session, lower, upper, (refine_settings or RefineSettings()) if refine else None
