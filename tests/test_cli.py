@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from gridshell import cli
+from gridshell.cli import simulate as cli_simulate
 from gridshell.design.design import paper_reference
 from gridshell.design.initial_guess import initial_genes
 from gridshell.io import read_dataset
@@ -161,7 +162,7 @@ def test_log_records_go_to_stderr_warnings_by_default_info_with_verbose(monkeypa
         print("result")
         return 0
 
-    monkeypatch.setattr(cli, "cmd_simulate", command)
+    monkeypatch.setattr(cli_simulate, "cmd_simulate", command)
     handlers = list(logging.getLogger().handlers)
     assert cli.main(["simulate", "--target", "hemisphere"]) == 0
     quiet = capsys.readouterr()

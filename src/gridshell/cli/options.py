@@ -1,0 +1,33 @@
+"""Option parsers shared by the subcommands: number lists, positive integers, rod count."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+DEFAULT_RODS = 10
+
+
+def numbers(text: str, option: str) -> tuple[float, ...]:
+    """Comma-separated finite numbers, e.g. ``"0.78,0.74"``; ValueError naming a bad item."""
+    values = []
+    for item in text.split(","):
+        try:
+            value = float(item)
+        except ValueError:
+            raise ValueError(f"{option}: {item.strip()!r} is not a number") from None
+        if not math.isfinite(value):
+            raise ValueError(f"{option}: {item.strip()!r} is not a finite number")
+        values.append(value)
+    return tuple(values)
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return value
