@@ -24,8 +24,9 @@ from gridshell.io import read_dataset, simulation_dataset, write_dataset
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
+from gridshell.optimize.outcome import DesignOutcome
 from gridshell.optimize.refine import RefineSettings
-from gridshell.optimize.run import DesignOutcome, run_design
+from gridshell.optimize.run import run_design
 from gridshell.simulation import Imperfection, SimulationResult, SimulationSettings, simulate
 from gridshell.simulation.equilibria import find_equilibria
 from gridshell.surfaces import (

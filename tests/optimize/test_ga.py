@@ -7,10 +7,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gridshell.optimize.ga import (
+from gridshell.optimize.ga import GASettings, GeneticAlgorithm
+from gridshell.optimize.ga_operators import (
     MIN_STEP,
-    GASettings,
-    GeneticAlgorithm,
     adaptive_feasible_mutation,
     heuristic_crossover,
     rank_expectation,

@@ -1,7 +1,7 @@
 """Inverse design of one target × rod count × optimizer × seed (resumable)."""
 
 from gridshell import pipeline
-from gridshell.optimize.run import design_summary, progress_line
+from gridshell.optimize.outcome import design_summary, progress_line
 
 # Simulation workers are spawned processes, which import this script again: only the
 # main process may run the job.

@@ -11,13 +11,8 @@ from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import best_path
-from gridshell.optimize.run import (
-    OPTIMIZERS,
-    default_settings,
-    design_summary,
-    progress_line,
-    run_design,
-)
+from gridshell.optimize.outcome import design_summary, progress_line
+from gridshell.optimize.run import OPTIMIZERS, default_settings, run_design
 from gridshell.simulation import SimulationSettings
 from gridshell.surfaces import PAPER_TARGETS, paper_target
 

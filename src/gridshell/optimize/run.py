@@ -14,9 +14,7 @@ so no design is simulated again and the result equals that of an uninterrupted r
 of another configuration is refused, naming the differences, unless ``overwrite=True``. The
 worker count and the refinement are not part of the configuration.
 
-The module is longer than 400 lines because the stages of a run (resume check, generation
-loop, refinement, final files, summary) share one session's state; the optimisers, the fitness,
-the history and the refinement have their own modules.
+Progress reports and the outcome are in :mod:`gridshell.optimize.outcome`.
 """
 
 from __future__ import annotations
@@ -25,7 +23,7 @@ import json
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Literal
 
@@ -48,6 +46,7 @@ from gridshell.optimize.history import (
     read_history,
     unpack_state,
 )
+from gridshell.optimize.outcome import DesignOutcome, GenerationReport, progress_line
 from gridshell.optimize.protocol import AskTellOptimiser
 from gridshell.optimize.refine import RefineOutcome, RefineSettings
 from gridshell.optimize.refine import refine as refine_design
@@ -58,52 +57,6 @@ logger = logging.getLogger(__name__)
 #: Optimisers a design run can use: "ga" the paper's genetic algorithm, "cmaes" CMA-ES.
 OptimizerName = Literal["ga", "cmaes"]
 OPTIMIZERS: dict[OptimizerName, type[AskTellOptimiser]] = {"ga": GeneticAlgorithm, "cmaes": CMAES}
-
-
-@dataclass(frozen=True)
-class GenerationReport:
-    """Progress after one generation: its index and size, feasible designs in it, the best
-    fitness so far, simulations and seconds since the start of the run."""
-
-    generation: int
-    population_size: int
-    n_feasible: int
-    best_fitness: float
-    n_simulations: int
-    elapsed: float
-
-
-@dataclass(frozen=True)
-class DesignOutcome:
-    """Result of :func:`run_design`.
-
-    ``genes``/``fitness``/``reason``: the final design (refined when the refinement was
-    accepted); ``optimizer_*``: the optimiser's best; ``n_simulations``: all forward simulations
-    (search, refinement, final re-simulation), ``optimizer_simulations`` those of the search;
-    ``wall_time`` (s) over all sessions of the run; ``resumed_generations``: generations read
-    from an existing history (0 for a fresh run).
-    """
-
-    gene_names: list[str]
-    genes: np.ndarray
-    fitness: float
-    reason: str
-    optimizer_genes: np.ndarray
-    optimizer_fitness: float
-    stop_reason: str
-    generations: int
-    n_simulations: int
-    optimizer_simulations: int
-    wall_time: float
-    resumed_generations: int
-    refinement: RefineOutcome | None
-    history_path: Path | None
-    best_path: Path | None
-
-    @property
-    def refined_fitness(self) -> float | None:
-        """Eq. (22) of the refinement's proposal (None without refinement)."""
-        return None if self.refinement is None else self.refinement.candidate_fitness
 
 
 def gene_bounds(names, constraints: ConstraintSettings) -> tuple[np.ndarray, np.ndarray]:
@@ -441,37 +394,3 @@ def _finish(
         history_path=Path(out) if out is not None else None,
         best_path=best_path(out) if out is not None else None,
     )
-
-
-def progress_line(report: GenerationReport) -> str:
-    """One line per generation: index, best fitness so far, simulations, elapsed time."""
-    return (
-        f"generation {report.generation:4d}  best fitness {report.best_fitness:10.5g}  "
-        f"feasible {report.n_feasible:4d}/{report.population_size:<4d}  "
-        f"simulations {report.n_simulations:6d}  elapsed {report.elapsed:8.1f} s"
-    )
-
-
-def design_summary(outcome) -> list[str]:
-    """Final summary of a design run."""
-    refined = outcome.refinement
-    lines = [
-        f"stopped: {outcome.stop_reason} after {outcome.generations} generations"
-        + (f" ({outcome.resumed_generations} resumed)" if outcome.resumed_generations else ""),
-        f"best fitness (eq. 22): {outcome.fitness:.5g} ({outcome.reason})",
-        f"optimizer best: {outcome.optimizer_fitness:.5g}",
-    ]
-    if refined is not None:
-        verdict = "accepted" if refined.accepted else f"rejected ({refined.candidate_reason})"
-        lines.append(
-            f"refinement: {refined.candidate_fitness:.5g}, {verdict}, "
-            f"{refined.n_simulations} simulations"
-        )
-    lines += [
-        "genes: "
-        + ", ".join(f"{k}={v:.6g}" for k, v in zip(outcome.gene_names, outcome.genes, strict=True)),
-        f"simulations: {outcome.n_simulations} (search {outcome.optimizer_simulations}); "
-        f"wall time {outcome.wall_time:.1f} s",
-        f"wrote {outcome.history_path} and {outcome.best_path}",
-    ]
-    return lines

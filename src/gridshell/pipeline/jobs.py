@@ -18,7 +18,8 @@ from gridshell.design.initial_guess import initial_genes
 from gridshell.io import simulation_dataset
 from gridshell.optimize.evaluation import FitnessSettings, check_design, check_result
 from gridshell.optimize.history import best_path
-from gridshell.optimize.run import DesignOutcome, run_design
+from gridshell.optimize.outcome import DesignOutcome
+from gridshell.optimize.run import run_design
 from gridshell.pipeline.config import (
     Run,
     cmaes_settings,
