@@ -22,9 +22,9 @@ import pandas as pd
 from gridshell.design.design import Design
 from gridshell.design.initial_guess import initial_genes
 from gridshell.mechanics.network import gridshell_network
+from gridshell.simulation import SimulationSettings, simulate_network
 from gridshell.simulation.comparison import mirror_node_distances
 from gridshell.simulation.equilibria import total_energy
-from gridshell.simulation.simulate import SimulationSettings, simulate_network
 from gridshell.studies.joint_methods import scene_network
 from gridshell.surfaces import paper_target
 
@@ -49,7 +49,7 @@ CASES = {
 
 
 def fitness(result) -> float:
-    return float("nan") if result.error is None else float(result.error.fitness)
+    return float("nan") if result.fit is None else float(result.fit.fitness)
 
 
 def row(label: str) -> dict:

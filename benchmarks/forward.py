@@ -27,8 +27,8 @@ import pandas as pd
 from gridshell.design.design import paper_design
 from gridshell.mechanics.centreline import CentrelineModel
 from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
+from gridshell.simulation import SimulationSettings, simulate
 from gridshell.simulation.comparison import node_distances
-from gridshell.simulation.simulate import SimulationSettings, simulate
 from gridshell.solvers.linalg import factor_symmetric
 from gridshell.solvers.objective import Potential
 
@@ -85,7 +85,7 @@ def run(repeats: int, dynamic_repeats: int) -> pd.DataFrame:
                         median_ms=1e3 * np.median([r.wall_time for r in results]),
                         max_error_mm=1e3 * error.max(),
                         rms_error_mm=1e3 * np.sqrt(np.mean(error**2)),
-                        fitness=last.error.fitness,
+                        fitness=last.fit.fitness,
                         unknowns=len(last.network.free_nodes) * 3
                         if "symmetry" not in last.symmetry
                         else int(last.symmetry.split("-> ")[1].split()[0]),
