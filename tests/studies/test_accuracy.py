@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from gridshell.cli import main
-from gridshell.io.datasets import read_dataset
+from gridshell.io import read_dataset
 from gridshell.studies.accuracy import (
     DEFAULT_SETTING,
     FAILED,

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from gridshell.cli import main
-from gridshell.io.datasets import read_dataset
+from gridshell.io import read_dataset
 from gridshell.reporting.joint_method_plots import plot_solver_study
 from gridshell.studies.joint_methods import (
     FAILED,
