@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from gridshell.cli.options import DEFAULT_RODS, positive_int
+from gridshell.cli.options import DEFAULT_RODS, add_nodes_per_cell, positive_int
 from gridshell.design.genes import rods_per_direction
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
@@ -144,13 +144,7 @@ def add_design(subparsers) -> None:
         help="CMA-ES: a shape over the strain limit or below the ground scores "
         "eq. (22) + W * excess (default %(default)s)",
     )
-    p.add_argument(
-        "--nodes-per-cell",
-        type=positive_int,
-        default=SimulationSettings.nodes_per_cell,
-        metavar="K",
-        help="edges per grid cell (default %(default)s)",
-    )
+    add_nodes_per_cell(p)
     p.add_argument(
         "--out",
         required=True,

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
+from gridshell.simulation import SimulationSettings
+
 DEFAULT_RODS = 10
 
 
@@ -31,3 +33,14 @@ def positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
     return value
+
+
+def add_nodes_per_cell(parser: argparse.ArgumentParser) -> None:
+    """The ``--nodes-per-cell K`` option: edges per grid cell of the simulated network."""
+    parser.add_argument(
+        "--nodes-per-cell",
+        type=positive_int,
+        default=SimulationSettings.nodes_per_cell,
+        metavar="K",
+        help="edges per grid cell (default %(default)s)",
+    )

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from gridshell.cli.options import DEFAULT_RODS, numbers, positive_int
+from gridshell.cli.options import DEFAULT_RODS, add_nodes_per_cell, numbers
 from gridshell.design.design import Design, paper_design, paper_reference
 from gridshell.design.genes import rods_per_direction
 from gridshell.design.initial_guess import initial_genes
@@ -162,13 +162,7 @@ def add_simulate(subparsers) -> None:
     )
     p.add_argument("--solver", choices=SOLVERS, default=SimulationSettings.solver)
     p.add_argument("--model", choices=MODELS, default=SimulationSettings.model)
-    p.add_argument(
-        "--nodes-per-cell",
-        type=positive_int,
-        default=SimulationSettings.nodes_per_cell,
-        metavar="K",
-        help="edges per grid cell (default %(default)s)",
-    )
+    add_nodes_per_cell(p)
     p.add_argument(
         "--final-angle",
         choices=FINAL_ANGLE_READINGS,
