@@ -48,6 +48,7 @@ SOLVER_INTERNALS = {
     "symmetry": "symmetry reduction is exact ('auto'), not a modelling choice",
     "joint": "the paper's shared-node joints (the solver study compares the others)",
     "spring_stiffness": "only used by spring joints",
+    "coarse_nodes_per_cell": "nested coarse-to-fine solves are a library option for now",
 }
 
 GC5_SPACING = "the paper's GC5 spacing (L_theta, L_Ftheta); the study does not vary it"

@@ -37,6 +37,11 @@ class SimulationSettings:
     dynamic solver only). ``spring_stiffness`` is k_s as a multiple of EI: k_s = c EI / (1 m)²,
     in N, and each spring's stiffness is k_s / 1e-6 m (see
     :mod:`gridshell.mechanics.energies.spring`).
+
+    ``coarse_nodes_per_cell`` (static solver only; None: plain solve) makes the solve nested:
+    the biased continuation runs at that coarser resolution, its equilibrium is interpolated onto
+    the ``nodes_per_cell`` network and finished there by Newton without bias (see
+    :mod:`gridshell.simulation.nested`).
     """
 
     solver: SolverName = "static"
@@ -54,6 +59,7 @@ class SimulationSettings:
     symmetry: SymmetryOption = "auto"
     joint: JointMethod = "shared"
     spring_stiffness: float = 10.0
+    coarse_nodes_per_cell: int | None = None
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
@@ -67,6 +73,7 @@ class SimulationSettings:
         if not self.force_rtol > 0:
             raise ValueError(f"force_rtol must be > 0, got {self.force_rtol!r}")
         self._check_joint()
+        self._check_coarse()
         end = 1.0 if self.solver == "static" else self.dynamic.total_time
         unit = "lambda" if self.solver == "static" else "time (s)"
         bad = [t for t in self.snapshots if not 0.0 <= t <= end]
@@ -88,6 +95,27 @@ class SimulationSettings:
             raise ValueError(
                 f"joint 'spring-explicit' integrates the springs in time and needs "
                 f"solver='dynamic', got solver={self.solver!r}"
+            )
+
+    def _check_coarse(self) -> None:
+        coarse = self.coarse_nodes_per_cell
+        if coarse is None:
+            return
+        if isinstance(coarse, bool) or int(coarse) != coarse or coarse < 1:
+            raise ValueError(f"coarse_nodes_per_cell must be an integer >= 1, got {coarse!r}")
+        if coarse >= self.nodes_per_cell:
+            raise ValueError(
+                f"coarse_nodes_per_cell ({coarse}) must be below nodes_per_cell "
+                f"({self.nodes_per_cell})"
+            )
+        if self.solver != "static":
+            raise ValueError(
+                f"coarse_nodes_per_cell nests the static continuation; solver={self.solver!r}"
+            )
+        if self.snapshots:
+            raise ValueError(
+                "snapshots follow the continuation at nodes_per_cell; a nested solve "
+                "(coarse_nodes_per_cell) has none there"
             )
 
     @property

@@ -7,7 +7,8 @@ solver and measures the result: strains, energy split, fitness (eq. 22 and node-
 distances), GC7 and a stability certificate of the final equilibrium. A failed solve is a clean
 result with ``converged = False`` and its reason; positions are never NaN. ``result.selection``
 says what picked the buckling branch (bias, an optional seeded :class:`Imperfection`, a saddle
-left).
+left, or a coarse solve the result was finished from: ``SimulationSettings.coarse_nodes_per_cell``,
+:mod:`gridshell.simulation.nested`).
 """
 
 from __future__ import annotations
@@ -25,10 +26,9 @@ from gridshell.mechanics.joints import SpringJoints
 from gridshell.mechanics.network import RodNetwork, gridshell_network
 from gridshell.mechanics.section import Section
 from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
-from gridshell.simulation.settings import (
-    Imperfection,
-    SimulationSettings,
-)
+from gridshell.simulation.branch import apply_imperfection, branch_selection
+from gridshell.simulation.nested import check_coarse, coarse_settings, nested_start
+from gridshell.simulation.settings import Imperfection, SimulationSettings
 from gridshell.simulation.shape_fit import ShapeFit, shape_fit
 from gridshell.solvers.assembly import DofAssembler
 from gridshell.solvers.dofmap import DofMap
@@ -36,7 +36,7 @@ from gridshell.solvers.dynamic import solve_dynamic
 from gridshell.solvers.linalg import negative_curvature_direction, single_threaded_blas
 from gridshell.solvers.newton import NewtonSettings
 from gridshell.solvers.stability import NOT_AN_EQUILIBRIUM, StabilityCertificate, certify
-from gridshell.solvers.static import StaticSettings, solve_from_nearby, solve_static
+from gridshell.solvers.static import solve_from_nearby, solve_static
 
 if TYPE_CHECKING:
     from gridshell.design.design import Design
@@ -71,6 +71,7 @@ class SimulationResult:
     joint: str = "shared"
     joint_gap: float = 0.0  # largest distance between spring-joined nodes, m
     selection: str = ""  # what selected the buckling branch, in words
+    coarse: SimulationResult | None = None  # the coarse solve a nested solve started from
 
     @property
     def max_strain(self) -> float:
@@ -127,6 +128,7 @@ def simulate_network(
     target: Target | None = None,
     warm_start: SimulationResult | None = None,
     imperfection: Imperfection | None = None,
+    coarse: SimulationResult | None = None,
 ) -> SimulationResult:
     """Buckle a rod network from its flat state onto its final boundary.
 
@@ -146,6 +148,11 @@ def simulate_network(
         solve fails, the full protocol runs.
     imperfection : Imperfection, optional
         An extra seeded load or initial shape that selects another buckling branch.
+    coarse : SimulationResult, optional
+        A solve of the same layout at ``settings.coarse_nodes_per_cell`` edges per cell (needed
+        when that is set, unless the warm start is used): its equilibrium, interpolated onto
+        ``network``, starts one Newton solve at full actuation without bias. If that fails (or
+        the coarse solve did), the plain continuation runs and ``selection`` says so.
 
     Returns
     -------
@@ -154,6 +161,8 @@ def simulate_network(
         says why and the positions are the last accepted state (never NaN).
     """
     start = time.perf_counter()
+    warm = warm_start is not None and _same_topology(warm_start.network, network)
+    check_coarse(settings, coarse, warm)
     name, why = choose_model(settings.model, settings.section)
     joints = spring_joints(network, settings)
     implicit = joints if settings.joint == "spring-implicit" else None
@@ -172,24 +181,31 @@ def simulate_network(
     )
     static_settings = settings.static
     if imperfection is not None:
-        bias, q0, static_settings = _imperfect(model, network, settings, imperfection, bias, q0)
-    selection = _selection(settings, imperfection, static_settings)
+        bias, q0, static_settings = apply_imperfection(
+            model, network, settings, imperfection, bias, q0
+        )
+    selection = branch_selection(settings, imperfection, static_settings)
     broken = imperfection is not None and bool(imperfection.load or imperfection.shape)
     reduction = _reduce_by_symmetry(model, network, settings, broken)
-    outcome = None
-    if (
-        warm_start is not None
-        and settings.solver == "static"
-        and _same_topology(warm_start.network, network)
-    ):
-        q_warm = q0.copy()
-        q_warm[: 3 * network.n_nodes] = warm_start.positions.ravel()
-        outcome = solve_from_nearby(model, q_warm, newton)
-        selection = "warm start from a nearby design's equilibrium (keeps its branch)"
-        if not outcome.converged:  # fall back to the full protocol
+    outcome, q_near, near = None, None, ""
+    warm = warm and settings.solver == "static"
+    if warm:
+        q_near = q0.copy()
+        q_near[: 3 * network.n_nodes] = warm_start.positions.ravel()
+        near = "warm start from a nearby design's equilibrium (keeps its branch)"
+    elif coarse is not None:
+        q_near, near, reduction = nested_start(model, network, coarse, reduction)
+    if q_near is not None:
+        outcome = solve_from_nearby(model, q_near, newton)
+        if outcome.converged:
+            selection = near
+        else:  # fall back to the full protocol
+            start_from = "the warm start" if warm else "the coarse equilibrium"
+            selection += f"; Newton from {start_from} failed ({outcome.reason}): plain continuation"
             model, outcome = build_model(name, network, settings.section, implicit), None
             reduction = _reduce_by_symmetry(model, network, settings, broken)
-            selection = _selection(settings, imperfection, static_settings)
+    elif near:  # the coarse solve failed
+        selection += f"; {near}: plain continuation"
     if outcome is None:
         solver = solve_static if settings.solver == "static" else solve_dynamic
         if settings.joint == "spring-explicit":
@@ -238,6 +254,7 @@ def simulate_network(
         joint=settings.joint,
         joint_gap=float(joints.gaps(q).max(initial=0.0)) if joints is not None else 0.0,
         selection=selection,
+        coarse=coarse,
     )
 
 
@@ -264,6 +281,7 @@ def simulate(
     settings: SimulationSettings | None = None,
     warm_start: SimulationResult | None = None,
     imperfection: Imperfection | None = None,
+    coarse: SimulationResult | None = None,
 ) -> SimulationResult:
     """Forward simulation of a design: its flat grid buckled onto the final boundary.
 
@@ -276,6 +294,9 @@ def simulate(
         4 edges per grid cell).
     warm_start, imperfection
         See :func:`simulate_network`.
+    coarse : SimulationResult, optional
+        The design's solve at ``settings.coarse_nodes_per_cell``; without it (and without a
+        usable warm start) a nested setting runs that solve here, and ``wall_time`` includes it.
 
     Returns
     -------
@@ -287,62 +308,13 @@ def simulate(
     network = gridshell_network(
         design.layout, settings.nodes_per_cell, settings.min_end_fraction, settings.network_joint
     )
-    return simulate_network(network, settings, design.target, warm_start, imperfection)
-
-
-def _imperfect(
-    model,
-    network: RodNetwork,
-    settings: SimulationSettings,
-    imperfection: Imperfection,
-    bias: np.ndarray,
-    q0: np.ndarray,
-):
-    """Bias force, start DOFs and static settings with ``imperfection`` applied."""
-    static = settings.static
-    rest = network.rest_positions
-    shape = imperfection.field(rest)
-    if imperfection.load:
-        sec = settings.section
-        bias = bias.copy()
-        bias[2 : 3 * network.n_nodes : 3] += (
-            sec.density * sec.area * imperfection.load * network.node_lengths() * shape
-        )
-    if imperfection.shape:
-        if settings.solver == "static":
-            if settings.bias_gravity or imperfection.load:
-                raise ValueError(
-                    "a shape imperfection with the static solver replaces the "
-                    "pre-load: it needs bias_gravity = 0 and load = 0"
-                )
-            static = replace(static, bias_fraction=0.0)
-        q0 = q0.copy()
-        free = network.free_nodes
-        q0[3 * free + 2] += imperfection.shape * shape[free]
-    return bias, q0, static
-
-
-def _selection(
-    settings: SimulationSettings, imperfection: Imperfection | None, static: StaticSettings
-) -> str:
-    """What selects the buckling branch, in words (recorded in the result)."""
-    g = settings.bias_gravity
-    if settings.solver == "static":
-        when = f"static pre-load and lambda <= {static.bias_fraction:g}"
-    else:
-        when = f"t <= {settings.dynamic.bias_time:g} s"
-    parts = (
-        [f"{'upward' if g > 0 else 'downward'} bias gravity {abs(g):g} m/s^2 ({when})"] if g else []
-    )
-    if imperfection is not None and imperfection.shape and settings.solver == "static":
-        parts.append(imperfection.describe() + " (static: no pre-load, no bias)")
-    elif imperfection is not None and imperfection.load:
-        parts.append(imperfection.describe() + f" ({when})")
-    elif imperfection is not None and imperfection.shape:
-        parts.append(imperfection.describe())
-    if not parts:
-        return "no bias, no imperfection: round-off and the solver path pick the branch"
-    return " + ".join(parts)
+    warm = warm_start is not None and _same_topology(warm_start.network, network)
+    own = coarse is None and not warm and settings.coarse_nodes_per_cell is not None
+    if own:
+        coarse = simulate(design, coarse_settings(settings), imperfection=imperfection)
+    result = simulate_network(network, settings, design.target, warm_start, imperfection, coarse)
+    result.wall_time += coarse.wall_time if own else 0.0
+    return result
 
 
 def _reduce_by_symmetry(
