@@ -138,6 +138,23 @@ def test_warm_start_reaches_the_same_equilibrium_faster(hemisphere_static):
     assert np.abs(warm.positions - cold.positions).max() <= 1e-6
 
 
+def test_warm_start_from_an_asymmetric_equilibrium_keeps_it():
+    """The 18-rod initial Gaussian design leaves a symmetric saddle. A warm start from that
+    asymmetric state works on all free DOFs (a symmetry reduction would project it back onto the
+    saddle) and stays on its stable branch."""
+    target = paper_target("gaussian")
+    genes = np.array(initial_genes(target, 9))
+    settings = SimulationSettings(nodes_per_cell=2)
+    base = simulate(Design(target, 9, genes), settings)
+    assert base.stability.stable and "left it" in base.symmetry
+    genes[4] += 1e-3
+    warm = simulate(Design(target, 9, genes), settings, warm_start=base)
+    assert warm.converged and warm.stability.stable
+    assert warm.selection == "warm start from a nearby design's equilibrium (keeps its branch)"
+    assert warm.symmetry == "none (warm start asymmetric: all free DOFs)"
+    assert np.linalg.norm(warm.positions - base.positions, axis=1).max() < 0.01
+
+
 def test_result_says_what_selected_the_branch(hemisphere_static):
     assert hemisphere_static.selection == (
         "upward bias gravity 9.81 m/s^2 (static pre-load and lambda <= 0.3)"

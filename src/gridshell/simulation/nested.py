@@ -88,15 +88,9 @@ def nested_start(
     k, fine_k = edges_per_cell(coarse.network), edges_per_cell(network)
     if not coarse.converged:
         return None, f"coarse solve at {k} edges per cell failed ({coarse.reason})", symmetry
-    positions = coarse.positions
-    # coincident spring-joined nodes make mirrors ambiguous (no reduction uses them either)
-    group = symmetry_group(coarse.network) if len(coarse.network.spring_pairs) == 0 else []
-    if group and asymmetry(positions, group) > ASYMMETRY_TOL:
-        if model.dofs.n_reduced < len(model.free):
-            model.use_dofmap(DofMap.identity(model.free))
-            symmetry = "none (coarse equilibrium asymmetric: all free DOFs)"
-    elif group:
-        positions = symmetrised(positions, group)  # exact, so a reduction sees all of it
+    positions, symmetry = fit_to_reduction(
+        model, coarse.network, coarse.positions, symmetry, "coarse equilibrium"
+    )
     q = np.zeros(model.n_dofs)
     q[: 3 * network.n_nodes] = prolongate(coarse.network, positions, network).ravel()
     selection = (
@@ -105,6 +99,22 @@ def nested_start(
         "finished by Newton at lambda = 1 without bias"
     )
     return model.with_prescribed(q, 1.0), selection, symmetry
+
+
+def fit_to_reduction(
+    model, network: RodNetwork, positions: np.ndarray, symmetry: str, what: str
+) -> tuple[np.ndarray, str]:
+    """A start state (m, on ``network``) for Newton on ``model``'s unknowns, and the symmetry
+    note. On a symmetry reduction, a symmetric state is symmetrised exactly (the reduction keeps
+    the components it pins); an asymmetric one (``what`` left a saddle, say) puts the model on
+    all free DOFs instead: the reduction would project it onto a symmetric state."""
+    if model.dofs.n_reduced == len(model.free) or len(network.spring_pairs):
+        return positions, symmetry  # no reduction (none uses spring-joined node pairs)
+    group = symmetry_group(network)
+    if asymmetry(positions, group) <= ASYMMETRY_TOL:
+        return symmetrised(positions, group), symmetry
+    model.use_dofmap(DofMap.identity(model.free))
+    return positions, f"none ({what} asymmetric: all free DOFs)"
 
 
 def asymmetry(positions: np.ndarray, group: list[tuple[np.ndarray, np.ndarray]]) -> float:

@@ -27,7 +27,12 @@ from gridshell.mechanics.network import RodNetwork, gridshell_network
 from gridshell.mechanics.section import Section
 from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
 from gridshell.simulation.branch import apply_imperfection, branch_selection
-from gridshell.simulation.nested import check_coarse, coarse_settings, nested_start
+from gridshell.simulation.nested import (
+    check_coarse,
+    coarse_settings,
+    fit_to_reduction,
+    nested_start,
+)
 from gridshell.simulation.settings import Imperfection, SimulationSettings
 from gridshell.simulation.shape_fit import ShapeFit, shape_fit
 from gridshell.solvers.assembly import DofAssembler
@@ -190,8 +195,11 @@ def simulate_network(
     outcome, q_near, near = None, None, ""
     warm = warm and settings.solver == "static"
     if warm:
+        positions, reduction = fit_to_reduction(
+            model, warm_start.network, warm_start.positions, reduction, "warm start"
+        )
         q_near = q0.copy()
-        q_near[: 3 * network.n_nodes] = warm_start.positions.ravel()
+        q_near[: 3 * network.n_nodes] = positions.ravel()
         near = "warm start from a nearby design's equilibrium (keeps its branch)"
     elif coarse is not None:
         q_near, near, reduction = nested_start(model, network, coarse, reduction)
