@@ -1,11 +1,14 @@
-"""Newton building blocks: the LDL^T definiteness test, negative curvature, and minimisation
-from a saddle."""
+"""Newton building blocks: the LDL^T definiteness test, negative curvature, minimisation from a
+saddle, and whole forward solves with band and with dense or sparse systems."""
 
 import numpy as np
 import pytest
 from scipy.sparse import csc_matrix, diags
 from scipy.sparse import random as sparse_random
 
+import gridshell.solvers.assembly as assembly
+from gridshell.design.design import paper_design
+from gridshell.simulation.simulate import SimulationSettings, simulate
 from gridshell.solvers.linalg import factor_symmetric, negative_curvature_direction
 from gridshell.solvers.newton import NewtonSettings, minimise
 
@@ -50,3 +53,23 @@ def test_minimise_leaves_a_saddle():
     assert result.converged
     assert np.allclose(np.abs(result.q), [1.0, 0.0], atol=1e-8)
     assert result.shifted > 0
+
+
+@pytest.mark.parametrize(
+    ("target", "symmetry"),
+    [("hemisphere", "auto"), ("gaussian", "none"), ("semi-ellipsoid", "auto")],
+)
+def test_band_newton_reaches_the_equilibrium_of_dense_and_sparse_newton(
+    target, symmetry, monkeypatch
+):
+    """The same forward solve with Newton's systems as bands and, with the band disabled, as
+    the dense or sparse matrices (symmetry-reduced ones are dense, all free DOFs sparse); the
+    semi-ellipsoid also leaves an unstable equilibrium along negative curvature."""
+    settings = SimulationSettings(nodes_per_cell=4, symmetry=symmetry)
+    design = paper_design(target)
+    band = simulate(design, settings)
+    monkeypatch.setattr(assembly, "BAND_WORK_LIMIT", 0.0)
+    matrix = simulate(design, settings)
+    assert band.converged and matrix.converged
+    assert band.stability.stable == matrix.stability.stable
+    np.testing.assert_allclose(band.positions, matrix.positions, rtol=0, atol=1e-10)

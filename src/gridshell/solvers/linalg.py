@@ -1,10 +1,11 @@
-"""Factorisations of symmetric Hessians, dense or sparse by size.
+"""Factorisations of symmetric Hessians: banded, dense or sparse, by the storage given.
 
-Small systems (a symmetry-reduced gridshell has ~100 unknowns) are fastest as dense LAPACK
-calls; larger ones as sparse SuperLU. Both answer the same questions: is H positive definite
-(with a reusable factor if so), the solution of an indefinite system, and a direction of
-negative curvature. :func:`as_system` picks the storage: dense at or below ``DENSE_LIMIT``
-unknowns.
+Newton's systems come as :class:`~gridshell.solvers.banded.SymmetricBand` (banded LAPACK);
+matrices assembled for other uses as dense arrays (small) or CSC matrices (sparse SuperLU).
+All answer the same questions: is H positive definite (with a reusable factor if so), the
+solution of an indefinite system, and a direction of negative curvature. The direction is
+computed as for the dense or sparse matrix of the same size (``DENSE_LIMIT``), whatever the
+storage, so it does not depend on how H was stored.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from scipy.linalg import LinAlgError, cho_factor, cho_solve, eigh, lu_factor, lu
 from scipy.sparse import identity, issparse
 from scipy.sparse.linalg import splu, spsolve_triangular
 from threadpoolctl import ThreadpoolController
+
+from gridshell.solvers.banded import SymmetricBand
 
 DENSE_LIMIT = 250
 
@@ -35,11 +38,14 @@ class _DenseCholesky:
 def factor_symmetric(H):
     """Factor a symmetric H: (factor with ``solve``, positive definite?) or (None, False).
 
-    Dense: Cholesky (LAPACK potrf); it succeeds exactly when H is positive definite. Sparse:
-    SuperLU with a symmetric fill-reducing ordering and no pivoting, so U = D L^T; without
-    pivoting all pivots are positive exactly when H is positive definite, which makes it both
-    the fast solver and a Cholesky-style test (the factor is returned even when indefinite,
-    for :func:`negative_curvature_direction`)."""
+    Band and dense: Cholesky (LAPACK pbtrf, potrf); it succeeds exactly when H is positive
+    definite. Sparse: SuperLU with a symmetric fill-reducing ordering and no pivoting, so
+    U = D L^T; without pivoting all pivots are positive exactly when H is positive definite, a
+    Cholesky-style test (the factor is returned even when indefinite, for
+    :func:`negative_curvature_direction`)."""
+    if isinstance(H, SymmetricBand):
+        factor = H.cholesky()
+        return factor, factor is not None
     if not issparse(H):
         try:
             return _DenseCholesky(cho_factor(H, check_finite=False)), True
@@ -64,7 +70,10 @@ def negative_curvature_direction(H) -> np.ndarray | None:
     Dense: the eigenvector of the smallest eigenvalue. Sparse: with P H P^T = L D L^T (SuperLU,
     symmetric ordering, no pivoting, U = D L^T), the vector w solving U w = D_k e_k at the most
     negative pivot D_k satisfies w^T (P H P^T) w = D_k, so v = P^T w (``w[perm_c]``) has
-    v.H.v = D_k < 0: one triangular solve, no eigensolver."""
+    v.H.v = D_k < 0: one triangular solve, no eigensolver. A band is treated as the dense or
+    sparse matrix of its size."""
+    if isinstance(H, SymmetricBand):
+        H = H.toarray() if H.shape[0] <= DENSE_LIMIT else H.tocsc()
     if not issparse(H):
         values, vectors = eigh(H, subset_by_index=[0, 0], check_finite=False)
         return vectors[:, 0] if values[0] < 0 else None
@@ -82,7 +91,11 @@ def negative_curvature_direction(H) -> np.ndarray | None:
 def solve_pivoted(H, rhs: np.ndarray) -> np.ndarray | None:
     """Solution of an indefinite system by pivoted LU, or None when singular / not finite."""
     try:
-        if issparse(H):
+        if isinstance(H, SymmetricBand):
+            d = H.solve_pivoted(rhs)
+            if d is None:
+                return None
+        elif issparse(H):
             d = splu(H.tocsc(), permc_spec="MMD_AT_PLUS_A").solve(rhs)
         else:
             d = lu_solve(lu_factor(H, check_finite=False), rhs, check_finite=False)
@@ -93,11 +106,8 @@ def solve_pivoted(H, rhs: np.ndarray) -> np.ndarray | None:
 
 def shifted(H, mu: float):
     """H + mu I in H's storage."""
+    if isinstance(H, SymmetricBand):
+        return H.shifted(mu)
     if issparse(H):
         return H + mu * identity(H.shape[0], format="csc")
     return H + mu * np.eye(H.shape[0])
-
-
-def as_system(matrix):
-    """The storage solvers should use for an assembled CSC matrix (dense when small)."""
-    return matrix.toarray() if matrix.shape[0] <= DENSE_LIMIT else matrix

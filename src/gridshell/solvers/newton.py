@@ -2,11 +2,12 @@
 
 Both solvers reduce each step to minimising a merit function: the total potential energy
 (quasi-static) or the incremental potential of implicit Euler (dynamic; its gradient is the
-residual of eq. 14). Newton steps solve with a sparse LU factorisation. Near a buckling point
-the Hessian is indefinite and the Newton step may point uphill; then a diagonal shift
-``mu * I`` is added (growing tenfold) until the step is a descent direction, so iterates slide
-off the unstable flat state instead of converging to it. A backtracking line search (Armijo)
-keeps every accepted iterate finite and lower in energy.
+residual of eq. 14). A Newton step costs one Cholesky factorisation of the Hessian, which
+also tells whether it is positive definite. Near a buckling point the Hessian is indefinite and
+the Newton step (pivoted LU) may point uphill; then the smallest diagonal shift ``mu * I`` of a
+tenfold-growing sequence that makes it positive definite is added (found by bisection), so
+iterates slide off the unstable flat state instead of converging to it. A backtracking line
+search (Armijo) keeps every accepted iterate finite and lower in energy.
 """
 
 from __future__ import annotations
@@ -67,10 +68,12 @@ def _descent_step(H, g: np.ndarray, q: np.ndarray, settings: NewtonSettings):
       a step along v, at least 1e-4 of the largest DOF, so iterates leave a saddle even where
       the gradient vanishes.
 
+    A positive definite H costs one factorisation, reused for the step.
+
     Returns (step or None, number of shifts, reusable factor of the unshifted H or None)."""
-    lu, definite = factor_symmetric(H)
+    factor, definite = factor_symmetric(H)
     if definite:
-        return lu.solve(-g), 0, lu
+        return factor.solve(-g), 0, factor
     v = None
     if settings.escape_saddles:
         v = negative_curvature_direction(H)
@@ -78,22 +81,48 @@ def _descent_step(H, g: np.ndarray, q: np.ndarray, settings: NewtonSettings):
             return None, 0, None
         v = v / np.abs(v).max()
         v = -v if g @ v > 0 else v
-        mu = 2.0 * abs(v @ (H @ v)) / (v @ v)
+        mu, growth = 2.0 * abs(v @ (H @ v)) / (v @ v), 4.0
     else:
         d = solve_pivoted(H, -g)  # pivoting keeps the indefinite solve accurate
         if d is not None and g @ d < 0.0:
             return d, 0, None
         diag = np.abs(H.diagonal())
-        mu = 1e-6 * (diag.mean() if diag.size and diag.mean() > 0 else 1.0)
-    for tries in range(1, settings.max_shift_tries + 1):
-        lu, definite = factor_symmetric(shifted(H, mu))
-        if definite:
-            d = lu.solve(-g)
-            if v is not None:
-                d = d + max(np.abs(d).max(), 1e-4 * (1.0 + np.abs(q).max())) * v
-            return d, tries, None
-        mu *= 4.0 if v is not None else 10.0
-    return None, settings.max_shift_tries, None
+        mu, growth = 1e-6 * (diag.mean() if diag.size and diag.mean() > 0 else 1.0), 10.0
+    tries, factor = first_definite_shift(H, mu, growth, settings.max_shift_tries)
+    if factor is None:
+        return None, tries, None
+    d = factor.solve(-g)
+    if v is not None:
+        d = d + max(np.abs(d).max(), 1e-4 * (1.0 + np.abs(q).max())) * v
+    return d, tries, None
+
+
+def first_definite_shift(H, mu: float, growth: float, max_tries: int):
+    """(k, factor of H + mu_k I) for the first k <= ``max_tries`` of the shifts mu_1 = mu,
+    mu_(k+1) = growth mu_k that make the indefinite H positive definite, or (max_tries, None).
+
+    A larger shift keeps a positive definite matrix positive definite, so bisection finds the k
+    that trying k = 1, 2, ... in turn would, with about log2(max_tries) + 1 factorisations."""
+    shifts = [mu]
+    for _ in range(max_tries - 1):
+        shifts.append(shifts[-1] * growth)
+
+    def definite_factor(k):
+        factor, definite = factor_symmetric(shifted(H, shifts[k - 1]))
+        return factor if definite else None
+
+    best = definite_factor(max_tries)
+    if best is None:
+        return max_tries, None
+    low, high = 0, max_tries  # H + mu_low I is indefinite (mu_0 = 0), H + mu_high I is not
+    while high - low > 1:
+        middle = (low + high) // 2
+        factor = definite_factor(middle)
+        if factor is None:
+            low = middle
+        else:
+            high, best = middle, factor
+    return high, best
 
 
 def _line_search(objective: Objective, q, phi, g, d, residual, settings: NewtonSettings):

@@ -27,6 +27,7 @@ class Potential:
 
     ``q_full`` supplies the prescribed DOFs; ``force`` is the external generalised force (N).
     Its gradient is the residual of the equilibrium (or of eq. 14 with inertia).
+    Its Hessian comes in the storage Newton factorises fastest (:meth:`DofAssembler.system`).
     """
 
     def __init__(
@@ -64,5 +65,5 @@ class Potential:
             c = self.inertia.damping
             phi += 0.5 / dt**2 * (m @ dq**2) + 0.5 * c / dt * (m @ step**2)
             grad = grad + m * dq / dt**2 + c * m * step / dt
-        hessian = self.model.assembler.hessian(blocks, self.diagonal) if want_hessian else None
+        hessian = self.model.assembler.system(blocks, self.diagonal) if want_hessian else None
         return phi, self.model.dofs.reduce(grad), hessian

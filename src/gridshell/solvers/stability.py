@@ -2,7 +2,7 @@
 
 An equilibrium is stable when the Hessian of the potential energy on the free DOFs is positive
 definite. The test is a sparse LDL^T factorisation without pivoting (all pivots positive <=>
-positive definite; see :func:`gridshell.solvers.newton.factor_symmetric`), as cheap as one
+positive definite; see :func:`gridshell.solvers.linalg.factor_symmetric`), as cheap as one
 Newton iteration. The smallest eigenvalue (N/m) is computed on request: dense up to
 ``DENSE_LIMIT`` DOFs, ARPACK in shift-invert mode above.
 """
@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import issparse
 from scipy.sparse.linalg import ArpackNoConvergence, eigsh
 
 from gridshell.solvers.linalg import factor_symmetric
@@ -35,7 +34,7 @@ NOT_AN_EQUILIBRIUM = StabilityCertificate(False, "not certified: the solve did n
 def _smallest_eigenvalue(hessian) -> float:
     n = hessian.shape[0]
     if n <= DENSE_LIMIT:
-        dense = hessian.toarray() if issparse(hessian) else hessian
+        dense = hessian.toarray() if hasattr(hessian, "toarray") else hessian
         return float(np.linalg.eigvalsh(dense)[0])
     try:
         value = eigsh(

@@ -6,7 +6,9 @@ through a sequence of static equilibria. An upward "gravity-like" body force act
 so the flat grid buckles upwards; the last equilibrium at ``lambda = 1`` is solved without it,
 so the answer does not depend on the bias. Steps adapt: a failed Newton solve halves the step
 and retries from the last equilibrium, a quick one lets the next step grow. A secant predictor
-extrapolates the free DOFs from the last two equilibria.
+extrapolates the free DOFs from the last two equilibria; the first step starts from the last
+equilibrium with only the ends moved or, with ``StaticSettings.tangent_predictor``, from its
+linear response to the move of the ends.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from gridshell.solvers.linalg import factor_symmetric
 from gridshell.solvers.newton import NewtonSettings, minimise
 from gridshell.solvers.objective import Potential
 from gridshell.solvers.rod_model import RodModel
@@ -31,6 +34,11 @@ class StaticSettings:
     final force tolerance; the final, unbiased one to the full tolerance. A solve that needs more
     than ``max_total_iterations`` Newton iterations in all gives up (a design that hard is not worth
     a study's time, and the status says so).
+
+    ``tangent_predictor``: start the first step from the linear response of the pre-loaded
+    equilibrium to the move of the ends (one extra factorisation) instead of moving the ends
+    alone, which crushes the rod ends at fine resolutions and costs many shifted Newton
+    iterations. Off by default: on a multistable design it can end on another equilibrium.
     """
 
     first_step: float = 0.2
@@ -41,6 +49,7 @@ class StaticSettings:
     path_tolerance_factor: float = 1e4
     max_total_iterations: int = 300
     bias_fraction: float = 0.3
+    tangent_predictor: bool = False
 
 
 @dataclass
@@ -89,6 +98,8 @@ def solve_static(
         new_lam = lam + d_lam
         force = bias_force if new_lam <= settings.bias_fraction + 1e-12 else None
         guess = model.with_prescribed(q, new_lam)
+        if q_before is None and settings.tangent_predictor:
+            guess = _tangent_guess(model, q, guess)
         if q_before is not None:  # secant predictor for the free DOFs
             secant = model.dofs.restrict(q) - model.dofs.restrict(q_before)
             guess = model.dofs.expand(
@@ -153,6 +164,18 @@ def solve_from_nearby(model: RodModel, q_start: np.ndarray, newton: NewtonSettin
     return SolveOutcome(
         q, result.converged, result.iterations, result.residual, result.reason, 1, []
     )
+
+
+def _tangent_guess(model: RodModel, q: np.ndarray, guess: np.ndarray) -> np.ndarray:
+    """``guess`` (``q`` with the prescribed DOFs moved) with the unknowns moved by the linear
+    response of the equilibrium ``q``: H_uu du = -H_up dp. Unchanged when H_uu at ``q`` is not
+    positive definite (no linear response to follow)."""
+    _, _, blocks = model.evaluate(q, True)
+    factor, definite = factor_symmetric(model.assembler.system(blocks))
+    if not definite:
+        return guess
+    load = model.assembler.product(blocks, guess - q)
+    return model.dofs.expand(model.dofs.restrict(q) - factor.solve(load), guess)
 
 
 def _flipped(model: RodModel, q_old: np.ndarray, q_new: np.ndarray) -> bool:
