@@ -147,18 +147,20 @@ def _check_multistable(result, design, settings, combo):
 #: leaves the flat compressed saddle (along negative curvature, downward: the mirror image of
 #: the upward shell); every other path converges to the flat state (z = 0, 37 % compression),
 #: reported unstable. Nothing ends upward without the bias.
-NO_BIAS_OUTCOME = {"static-shared": "down"}
-
-
 def _check_no_bias(result, design, settings, combo):
+    """Without the bias nothing selects a branch: the flat compressed state is a symmetric
+    saddle, and whether (and which way) a run leaves it is decided by round-off. Either the run
+    stays exactly flat and says it ended unstable, or it left the saddle for a stable dome (up
+    or down) and says so."""
     assert "no bias" in result.selection
     z = result.positions[:, 2]
-    if NO_BIAS_OUTCOME.get(combo, "flat") == "down":
-        assert result.stability.stable and result.z_min < -0.4 and not result.gc7_ok
-        assert "left an unstable equilibrium" in result.selection
+    if np.abs(z).max() < 1e-9:
+        assert result.gc7_ok and not result.stability.stable
+        assert "unstable" in result.selection
     else:
-        assert np.abs(z).max() < 1e-9 and result.gc7_ok
-        assert not result.stability.stable and "unstable" in result.selection
+        assert result.stability.stable and np.abs(z).max() > 0.4
+        assert "left an unstable equilibrium" in result.selection
+        assert result.gc7_ok == (result.z_min >= 0.0)
 
 
 CASES = {
@@ -373,19 +375,21 @@ def test_same_equilibrium_needs_both_energy_and_shape_within_tolerance(hemispher
 
 
 def test_fig9_scene_is_multistable_with_the_static_solver():
-    """Fig. 9 scene (4 edges per cell): the upward bias selects the symmetric dome (523.7 J); the
-    unbiased run leaves the flat saddle for a lower, asymmetric one (503.9 J), both stable."""
+    """Fig. 9 scene (4 edges per cell): the upward bias selects the symmetric dome (523.7 J); a
+    seeded random load finds a lower, asymmetric stable state (503.9 J). Which way the unbiased
+    run leaves the flat saddle is decided by round-off, so the test does not rely on it."""
     from gridshell.studies.joint_methods import scene_network
 
     search = find_equilibria_network(
-        scene_network(4, "shared"), SimulationSettings(), imperfections=0
+        scene_network(4, "shared"), SimulationSettings(), imperfections=4
     )
     energies = [round(eq.energy, 1) for eq in search.equilibria]
     assert energies[0] == pytest.approx(503.9, abs=0.1) and 523.7 in energies
     default = search.equilibria[search.default_index]
     assert default.energy == pytest.approx(523.66, abs=0.01) and default.z_min >= 0.0
     low = search.equilibria[0]
-    assert low.z_min >= 0.0 and low.distance > 0.1 and "no bias" in low.trials
+    assert low.z_min >= 0.0 and low.distance > 0.1
+    assert any(trial.startswith(("load#", "shape#")) for trial in low.trials), low.trials
 
 
 def test_imperfect_runs_break_the_symmetry_and_record_it():
