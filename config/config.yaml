@@ -21,14 +21,14 @@ targets:
       - rods: [10]
         search:
           cmaes: {max_evaluations: 2000}
-      - rods: [14, 18, 22, 26]             # 2 edges per cell: 26 rods cost 0.3 s per simulation, not 0.7 s
+      - rods: [14, 18, 22, 26]             # 2 edges per cell: cheaper simulations on big grids
         search:
           fitness: {nodes_per_cell: 2}
-      - rods: [22, 26]                     # the first valid 26-rod design appears after ~500
+      - rods: [22, 26]                     # a larger budget: the first valid design comes late
         search:
           cmaes: {max_evaluations: 1500}
-      - rods: [26]                         # its initial chromosome strains 2.5 %: weigh the
-        search:                            # excess 10x so the search leaves the strained region
+      - rods: [26]                         # its initial chromosome strains beyond the limit: weigh
+        search:                            # the excess 10x so the search leaves the strained region
           fitness: {shape_penalty_weight: 10}
   semi-ellipsoid:
     surface: {kind: semi-ellipsoid}

@@ -2,7 +2,7 @@
 # crossover 0.65 (mutation 0.30), heuristic crossover ratio 1.4, uniform initial population,
 # no refinement. Merged over config/config.yaml:
 #   snakemake -c2 --configfile config/paper.yaml
-# About 50,000-75,000 simulations per design: run it on a cluster (profiles/slurm/README.md).
+# Up to 500 x 150 = 75,000 simulations per design: run it on a cluster (profiles/slurm/README.md).
 optimizers: [ga]
 targets:
   hemisphere:

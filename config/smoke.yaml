@@ -1,4 +1,4 @@
-# Reduced grid for CI (a few minutes on two cores). Self-contained, so it gives the same study
+# Reduced grid for CI (tiny budgets, quick to run). Self-contained, so it gives the same study
 # whether or not it is merged over config/config.yaml:
 #   snakemake -c2 --configfile config/smoke.yaml
 # One paper target and one formula target, 10 rods, tiny budgets; both optimizers on the
