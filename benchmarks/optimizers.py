@@ -25,7 +25,8 @@ import xarray as xr
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.outcome import progress_line
-from gridshell.optimize.run import DESIGN_SIGMA0, run_design
+from gridshell.optimize.run import run_design
+from gridshell.optimize.run_settings import DESIGN_SIGMA0
 from gridshell.reporting.figures import optimizer_comparison
 from gridshell.surfaces import paper_target
 

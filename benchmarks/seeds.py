@@ -23,7 +23,8 @@ import pandas as pd
 from gridshell.design.design import paper_reference
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.refine import RefineSettings
-from gridshell.optimize.run import DESIGN_SIGMA0, run_design
+from gridshell.optimize.run import run_design
+from gridshell.optimize.run_settings import DESIGN_SIGMA0
 from gridshell.surfaces.targets import paper_target
 
 

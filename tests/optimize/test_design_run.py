@@ -16,7 +16,8 @@ from gridshell.optimize.evaluation import FitnessEvaluator, FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import best_path, read_history
 from gridshell.optimize.refine import RefineSettings, refine, shape_residual
-from gridshell.optimize.run import gene_bounds, rod_scaled_sigma0, run_design
+from gridshell.optimize.run import run_design
+from gridshell.optimize.run_settings import gene_bounds, rod_scaled_sigma0
 from gridshell.simulation import SimulationSettings, simulate
 
 FITNESS = FitnessSettings(simulation=SimulationSettings(nodes_per_cell=2))

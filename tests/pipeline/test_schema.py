@@ -25,7 +25,8 @@ from gridshell import pipeline
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.refine import RefineSettings
-from gridshell.optimize.run import OPTIMIZERS, OptimizerName, default_settings, run_design
+from gridshell.optimize.run import run_design
+from gridshell.optimize.run_settings import OPTIMIZERS, OptimizerName, default_settings
 from gridshell.simulation import SimulationSettings
 
 ROOT = Path(__file__).resolve().parents[2]

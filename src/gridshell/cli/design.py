@@ -12,7 +12,8 @@ from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import best_path
 from gridshell.optimize.outcome import design_summary, progress_line
-from gridshell.optimize.run import OPTIMIZERS, default_settings, run_design
+from gridshell.optimize.run import run_design
+from gridshell.optimize.run_settings import OPTIMIZERS, default_settings
 from gridshell.simulation import SimulationSettings
 from gridshell.surfaces import PAPER_TARGETS, paper_target
 

@@ -19,24 +19,20 @@ Progress reports and the outcome are in :mod:`gridshell.optimize.outcome`.
 
 from __future__ import annotations
 
-import json
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import asdict, replace
 from pathlib import Path
-from typing import Literal
 
 import numpy as np
 
-from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.design import Design
-from gridshell.design.genes import check_rods_per_direction, gene_names, half_count
+from gridshell.design.genes import check_rods_per_direction, gene_names
 from gridshell.design.initial_guess import initial_genes
 from gridshell.io import simulation_dataset, to_json, write_dataset
-from gridshell.optimize.cmaes import CMAES, CMAESSettings
+from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessEvaluator, FitnessSettings
-from gridshell.optimize.ga import GASettings, GeneticAlgorithm
+from gridshell.optimize.ga import GASettings
 from gridshell.optimize.history import (
     GenerationRecord,
     History,
@@ -47,108 +43,20 @@ from gridshell.optimize.history import (
     unpack_state,
 )
 from gridshell.optimize.outcome import DesignOutcome, GenerationReport, progress_line
-from gridshell.optimize.protocol import AskTellOptimiser
 from gridshell.optimize.refine import RefineOutcome, RefineSettings
 from gridshell.optimize.refine import refine as refine_design
+from gridshell.optimize.run_settings import (
+    OPTIMIZERS,
+    OptimizerName,
+    config_differences,
+    gene_bounds,
+    optimizer_settings,
+    run_config,
+)
 from gridshell.simulation import simulate
+from gridshell.surfaces import Target
 
 logger = logging.getLogger(__name__)
-
-#: Optimisers a design run can use: "ga" the paper's genetic algorithm, "cmaes" CMA-ES.
-OptimizerName = Literal["ga", "cmaes"]
-OPTIMIZERS: dict[OptimizerName, type[AskTellOptimiser]] = {"ga": GeneticAlgorithm, "cmaes": CMAES}
-
-
-def gene_bounds(names, constraints: ConstraintSettings) -> tuple[np.ndarray, np.ndarray]:
-    """Box bounds per gene: ``radius_bounds`` (m) for ``R_*``, ``angle_bounds`` (rad) for
-    ``theta_*``."""
-    pairs = [
-        constraints.radius_bounds if name.startswith("R_") else constraints.angle_bounds
-        for name in names
-    ]
-    return np.array([p[0] for p in pairs], dtype=float), np.array(
-        [p[1] for p in pairs], dtype=float
-    )
-
-
-def run_config(
-    target, n: int, optimizer: OptimizerName, seed: int, settings, fitness: FitnessSettings
-) -> dict:
-    """Everything that determines the search, as compared on resume."""
-    return {
-        "target": {
-            "name": target.name,
-            "kind": target.kind,
-            "params": target.params,
-            "formula": target.formula,
-            "a": target.a,
-            "b": target.b,
-        },
-        "rods": 2 * n,
-        "optimizer": optimizer,
-        "seed": seed,
-        "optimizer_settings": asdict(settings),
-        "fitness": fitness.as_dict(),
-    }
-
-
-def config_differences(stored: str, current: str) -> list[str]:
-    """Dotted keys whose values differ between two configuration JSON texts."""
-
-    def flat(value, prefix=""):
-        if isinstance(value, dict):
-            return {
-                k: v
-                for key, item in value.items()
-                for k, v in flat(item, f"{prefix}{key}.").items()
-            }
-        return {prefix.rstrip("."): value}
-
-    a, b = flat(json.loads(stored)), flat(json.loads(current))
-    return [
-        f"{key}: stored {a.get(key, '(absent)')!r}, now {b.get(key, '(absent)')!r}"
-        for key in sorted(set(a) | set(b))
-        if a.get(key) != b.get(key)
-    ]
-
-
-#: CMA-ES step for gridshell genes with 10 rods, in scaled units: the radius bounds are wide
-#: (0.1-3 m) next to the radii that matter (0.4-0.8 m), so the generic 0.25 throws most samples
-#: out of GC3-GC6. Measured on the hemisphere (10 rods, 300 evaluations, seed 0): best fitness
-#: 0.042 with 0.25, 0.017 with 0.08.
-DESIGN_SIGMA0 = 0.08
-
-
-def rod_scaled_sigma0(sigma0: float, n: int) -> float:
-    """CMA-ES step for ``n`` rods per direction from the step ``sigma0`` meant for 10 rods.
-
-    The rods of a quarter split the right angle into ``h - 1`` gaps (``h = (n + 1) / 2``); a
-    step that is a fair fraction of a gap with 10 rods (``h - 1 = 2``) reorders the rods (GC5,
-    GC6) or pushes the outer ones off the footprint (GC4) in almost every sample with 26 rods, so
-    the step shrinks with the gap: ``sigma0 * 2 / (h - 1)``. Measured on the Gaussian (seed 0,
-    2 edges per cell): with 0.08, no feasible sample in 300 evaluations for 26 rods; with the
-    scaled steps, feasible designs within 250 evaluations for 18 and 26 rods.
-    """
-    return float(sigma0) * 2.0 / (half_count(n) - 1)
-
-
-def default_settings(optimizer: OptimizerName) -> GASettings | CMAESSettings:
-    """Settings of a design run given none: :meth:`GASettings.default` for the GA, and for
-    CMA-ES :class:`CMAESSettings` with ``sigma0 = DESIGN_SIGMA0`` (the step for 10 rods, scaled
-    to the rod count by the run)."""
-    if optimizer not in OPTIMIZERS:
-        raise ValueError(f"unknown optimizer {optimizer!r} (valid: {', '.join(OPTIMIZERS)})")
-    return GASettings.default() if optimizer == "ga" else CMAESSettings(sigma0=DESIGN_SIGMA0)
-
-
-def _optimizer_settings(optimizer: OptimizerName, n: int, ga_settings, cmaes_settings):
-    """The optimiser's settings; the CMA-ES step scaled to the rod count
-    (:func:`rod_scaled_sigma0`), so that the run records the step it used."""
-    defaults = default_settings(optimizer)
-    if optimizer == "ga":
-        return ga_settings or defaults
-    settings = cmaes_settings or defaults
-    return replace(settings, sigma0=rod_scaled_sigma0(settings.sigma0, n))
 
 
 def _budget(settings: GASettings | CMAESSettings) -> str:
@@ -248,7 +156,7 @@ def _final_design(session: _Session, lower, upper, refine_settings: RefineSettin
 
 
 def run_design(
-    target,
+    target: Target,
     n: int,
     optimizer: OptimizerName = "ga",
     seed: int = 0,
@@ -262,18 +170,44 @@ def run_design(
     overwrite: bool = False,
     refine_settings: RefineSettings | None = None,
 ) -> DesignOutcome:
-    """Inverse design of ``target`` with ``n`` rods per direction (module docstring).
+    """Inverse design of ``target`` with ``n`` rods per direction (see the module docstring).
 
-    ``optimizer``: ``"ga"`` (``ga_settings``, default :meth:`GASettings.default`) or
-    ``"cmaes"`` (``cmaes_settings``); ``workers``: simulation processes; ``out``: history file
-    (None: nothing written, no resume); ``refine``: least-squares refinement of the best design
-    (``refine_settings``); ``progress``: called with a :class:`GenerationReport` after each
-    generation is written (an exception raised there stops the run, which can be resumed).
-    With ``fitness_settings.graded`` None, CMA-ES is told the graded values of infeasible
-    designs (:mod:`gridshell.optimize.evaluation`) and the GA +inf, as in the paper.
+    Parameters
+    ----------
+    target : Target
+        The surface to reach.
+    n : int
+        Rods per direction (odd, >= 3).
+    optimizer : {"ga", "cmaes"}
+        The paper's genetic algorithm (``ga_settings``, default :meth:`GASettings.default`) or
+        CMA-ES (``cmaes_settings``).
+    seed : int
+        Seed of the optimiser; the same seed gives the same run, whatever ``workers``.
+    workers : int
+        Processes that run the forward simulations.
+    out : path, optional
+        History file, rewritten after each generation; a run with the same configuration
+        resumes from it. None writes nothing and cannot resume.
+    refine : bool
+        Least-squares refinement of the best design (``refine_settings``).
+    fitness_settings : FitnessSettings, optional
+        Constraints, strain limit, search resolution. With ``graded`` None, CMA-ES is told the
+        graded values of infeasible designs (:mod:`gridshell.optimize.evaluation`) and the GA
+        +inf, as in the paper.
+    progress : callable, optional
+        Called with a :class:`GenerationReport` after each generation is written; an exception
+        raised there stops the run, which can be resumed.
+    overwrite : bool
+        Replace a history of another configuration instead of refusing it.
+
+    Returns
+    -------
+    DesignOutcome
+        The final design (genes, eq. 22 fitness, verdict), the optimiser's best, the stop
+        reason, simulation counts, wall time (s) and the paths written.
     """
     n = check_rods_per_direction(n)
-    settings = _optimizer_settings(optimizer, n, ga_settings, cmaes_settings)
+    settings = optimizer_settings(optimizer, n, ga_settings, cmaes_settings)
     fitness_settings = fitness_settings or FitnessSettings()
     names = gene_names(n, target.symmetric)
     lower, upper = gene_bounds(names, fitness_settings.constraints)

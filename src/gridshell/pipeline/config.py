@@ -20,7 +20,7 @@ from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.refine import RefineSettings
-from gridshell.optimize.run import OPTIMIZERS
+from gridshell.optimize.run_settings import OPTIMIZERS
 from gridshell.simulation import SimulationSettings
 from gridshell.surfaces import PAPER_TARGETS, Target, paper_target, target_from_config
 
