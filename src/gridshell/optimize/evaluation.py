@@ -27,8 +27,8 @@ limit (one stage, ``"shape"``), the strain excess ``max_strain / strain_limit - 
 ground depth in units of ``strain_limit * R_eq`` (``-z_min / (strain_limit R_eq)``: with the
 1 % limit a node 1 % of R_eq below the ground weighs as much as a strain at twice the limit);
 0 for the other stages. GC7 and strain share a stage because neither is nearer to a valid
-design than the other: with many rods the search crosses both (26-rod Gaussian: most samples
-near the initial chromosome sink 2-5 cm below the ground while it strains 2.5 %).
+design than the other: with many rods the search crosses both (near the 26-rod Gaussian's
+initial chromosome, which strains beyond the limit, most samples also sink below the ground).
 
 - Checks before or without a shape (constraints, reachability, convergence, stability,
   invalid genes) score ``STAGE_PENALTY[stage] + m / (1 + m)``: each stage occupies its own
@@ -39,15 +39,11 @@ near the initial chromosome sink 2-5 cm below the ground while it strains 2.5 %)
   scored as a penalty on it, ``min(eq22 + w m, STAGE_PENALTY["shape"] + m / (1 + m))`` with
   ``w = FitnessSettings.shape_penalty_weight``: a design just over the limit ranks among the
   feasible designs next to it instead of behind all of them. Good designs often sit on the
-  strain limit (semi-ellipsoid, 10 rods: the best designs strain 0.9-1.0 %), and a band behind
-  every feasible design works like a death penalty there: half of CMA-ES's samples near the
-  optimum look infinitely bad. The weight trades that against time spent outside the limit: a
-  design whose eq. (22) gains more than ``w`` per unit of excess ranks ahead of feasible ones.
-  Measured with CMA-ES, seed 0, 4 edges per cell, 2,500 evaluations: semi-ellipsoid 0.121 with
-  the band alone, 0.059 with ``w = 1`` and 0.167 with ``w = 10``; 26-rod Gaussian (2
-  edges per cell, 1,500 evaluations), whose initial chromosome strains 2.5 %: 0.080 with the
-  band, 0.230 with ``w = 1`` (first feasible design after 570 simulations) and 0.092 with
-  ``w = 10``. The cap keeps badly failed shapes ahead of simulation failures.
+  strain limit (the semi-ellipsoid's best designs do), and a band behind every feasible design
+  works like a death penalty there: half of CMA-ES's samples near the optimum look infinitely
+  bad. The weight trades that against time spent outside the limit: a design whose eq. (22)
+  gains more than ``w`` per unit of excess ranks ahead of feasible ones. The cap keeps badly
+  failed shapes ahead of simulation failures.
 
 The history always stores ``+inf`` for infeasible designs, and the best design of a run is the
 best feasible one, whatever the optimiser was told.

@@ -22,8 +22,8 @@ DENSE_LIMIT = 250
 
 #: Decorator running a function with single-threaded BLAS. Our systems are small (dense ones
 #: at most DENSE_LIMIT unknowns) and evaluations already run one per core, so BLAS threads
-#: only wait for busy cores: a 200-unknown dense Cholesky took 5.6 ms with OpenBLAS's two
-#: threads on a loaded 2-core machine and 0.28 ms with one.
+#: only wait for busy cores (on a loaded 2-core machine a two-thread dense Cholesky of a few
+#: hundred unknowns is many times slower than a one-thread one).
 single_threaded_blas = ThreadpoolController().wrap(limits=1, user_api="blas")
 
 
