@@ -7,9 +7,20 @@ factorisation + solve of the Hessian at each size, over all free DOFs and over t
 the symmetry reduction the static solver uses (the floor a Newton iteration cannot beat), and
 the speed ratio static/dynamic at equal resolution, measured side by side in this run.
 
-    python benchmarks/forward.py [--repeats 7] [--dynamic-repeats 3] [--out results/benchmarks]
+Then the static solver per resolution (:mod:`forward_resolution`): for the four Table 2 designs
+and the 26-rod Gaussian initial design at 4-32 edges per cell, plain and nested, the median wall
+and CPU time per solve, Newton iterations, Hessian factorisations and assemblies, the share of
+the time spent assembling and factorising, and the max node distance and fitness error against
+a 48-edges-per-cell reference; the fitted cost exponents at 32 edges per cell over the Gaussian
+initial designs with 10-26 rods; with ``--sweep``, converged / stable for every area-based
+initial design of the paper targets at 2-32 edges per cell, plain and nested.
 
-writes forward.csv, forward.md and forward_summary.md (the speed ratio) into --out.
+    python benchmarks/forward.py [--repeats 7] [--dynamic-repeats 3] [--resolution-repeats 5]
+                                 [--sweep] [--out results/benchmarks]
+
+writes forward.csv, forward.md and forward_summary.md (the speed ratio), forward_resolution.*,
+forward_reference.*, forward_scaling.*, forward_exponents.* and (--sweep) forward_sweep.* into
+--out.
 """
 
 import os
@@ -23,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from forward_resolution import resolution_table, scaling_tables, sweep_table, warm_up
 
 from gridshell.design.design import paper_design
 from gridshell.mechanics.centreline import CentrelineModel
@@ -101,19 +113,37 @@ def run(repeats: int, dynamic_repeats: int) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def write(out: Path, name: str, table: pd.DataFrame) -> None:
+    """Write ``table`` as ``name``.csv and ``name``.md into ``out`` and print it."""
+    table.to_csv(out / f"{name}.csv", index=False)
+    markdown = table.to_markdown(index=False, floatfmt=".4g")
+    (out / f"{name}.md").write_text(markdown + "\n", encoding="utf-8")
+    print(f"\n{name}:\n{markdown}", flush=True)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--dynamic-repeats", type=int, default=3)
     parser.add_argument("--out", type=Path, default=Path("results/benchmarks"))
+    parser.add_argument("--resolution-repeats", type=int, default=5)
+    parser.add_argument("--sweep", action="store_true", help="also run the convergence sweep")
     args = parser.parse_args(argv)
-    table = run(args.repeats, args.dynamic_repeats)
     args.out.mkdir(parents=True, exist_ok=True)
-    table.to_csv(args.out / "forward.csv", index=False)
-    markdown = table.to_markdown(index=False, floatfmt=".4g")
-    (args.out / "forward.md").write_text(markdown + "\n", encoding="utf-8")
-    print()
-    print(markdown)
+    warm_up()
+    per_resolution, references = resolution_table(args.resolution_repeats)
+    write(args.out, "forward_resolution", per_resolution)
+    write(args.out, "forward_reference", references)
+    points, exponents = scaling_tables(args.resolution_repeats)
+    write(args.out, "forward_scaling", points)
+    write(args.out, "forward_exponents", exponents)
+    if args.sweep:
+        long, wide = sweep_table()
+        long.to_csv(args.out / "forward_sweep.csv", index=False)
+        (args.out / "forward_sweep.md").write_text(wide.to_markdown(index=False) + "\n")
+        print(wide.to_markdown(index=False))
+    table = run(args.repeats, args.dynamic_repeats)
+    write(args.out, "forward", table)
     static = table[(table.solver == "static") & (table.model == "centreline")]
     good = static[static.max_error_mm <= 1.0].sort_values("median_ms").iloc[0]
     dynamic = table[

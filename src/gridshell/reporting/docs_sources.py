@@ -243,6 +243,18 @@ SOURCES = {
     "forward_summary": Source(
         "results/benchmarks/forward_summary.md", "python benchmarks/forward.py"
     ),
+    **{
+        name: Source(f"results/benchmarks/{name}.md", "python benchmarks/forward.py")
+        for name in (
+            "forward_resolution",
+            "forward_reference",
+            "forward_scaling",
+            "forward_exponents",
+        )
+    },
+    "forward_sweep": Source(
+        "results/benchmarks/forward_sweep.md", "python benchmarks/forward.py --sweep"
+    ),
     "equilibria": Source("results/benchmarks/equilibria.md", "python benchmarks/equilibria.py"),
     "optimizers": Source(
         "results/benchmarks/optimizers/optimizers.md", "python benchmarks/optimizers.py"
