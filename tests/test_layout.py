@@ -20,6 +20,7 @@ LAYERS = {
     "studies": 6,
     "reporting": 7,
     "pipeline": 8,
+    "build": 8,
     "cli": 9,
     "__main__": 10,
 }
