@@ -61,6 +61,10 @@ def test_content_matches_the_result(ds, run):
     )
     assert int(ds.converged) == int(result.converged)
     assert float(ds.fitness) == result.fit.fitness
+    assert float(ds.station_fitness) == result.fit.station_fitness
+    assert float(ds.station_max_distance) == result.fit.station_max_distance
+    assert float(ds.station_mean_distance_rel) == result.fit.station_mean_distance_rel
+    assert int(ds.rod_loop) == int(result.fit.loop)
     assert ds.fitness.attrs["units"] == "m"  # hemisphere Gamma is in m², R_eq in m
     assert ds.snapshot_parameter.attrs["units"] == "1"
     np.testing.assert_array_equal(ds.snapshot_parameter.values, [0.0, 0.5, 1.0])

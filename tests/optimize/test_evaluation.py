@@ -187,3 +187,11 @@ def test_bad_worker_count_and_gene_shape_are_refused():
         FitnessEvaluator(TABLE2.target, 5, workers=0)
     with pytest.raises(ValueError, match=r"\(k, 6\)"):
         evaluator().evaluate(np.zeros((2, 5)))
+
+
+def test_the_station_measure_scores_the_station_fitness(counted):
+    fitness, reasons, _ = evaluator(measure="station").evaluate(TABLE2.genes)
+    fit = simulate(TABLE2, FAST).fit
+    assert reasons == ["ok"] and fitness[0] == fit.station_fitness != fit.fitness
+    with pytest.raises(ValueError, match="unknown fitness measure 'mean'"):
+        FitnessSettings(measure="mean")

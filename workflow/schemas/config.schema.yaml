@@ -58,7 +58,7 @@ definitions:
         type: object
         propertyNames:
           enum: [strain_limit, require_stable, final_angle_reading, graded, shape_penalty_weight,
-                 nodes_per_cell, radius_bounds]
+                 nodes_per_cell, radius_bounds, measure]
       ga:
         type: object
         propertyNames:
@@ -160,6 +160,7 @@ properties:
             minItems: 2
             maxItems: 2
             default: [0.1, 3.0]
+          measure: {type: string, enum: [node, station], default: node, description: "eq. (22) mean that scores a design: over the nodes (the paper's) or over stations fixed in rest arc length (the same at every nodes_per_cell)"}
       ga:
         description: Genetic algorithm (MATLAB ga option names in config/README.md).
         type: object

@@ -21,7 +21,7 @@ import xarray as xr
 import gridshell
 from gridshell.design.design import Design
 from gridshell.io.netcdf import cf_variable, fitness_units, gene_units, settings_json, to_json
-from gridshell.simulation import SimulationResult, SimulationSettings
+from gridshell.simulation import LOOP_DISTANCE_REL, SimulationResult, SimulationSettings
 
 
 def _flag(dims, values, long_name: str) -> xr.Variable:
@@ -181,6 +181,36 @@ def _shape_fit(fit, target_kind: str) -> dict:
             fit.max_distance_rel,
             "1",
             "largest node distance to the target / R_eq (text reading)",
+        ),
+        "station_fitness": cf_variable(
+            (),
+            fit.station_fitness,
+            units,
+            "fitness of eq. (22) on stations fixed in rest arc length, rest-length mean "
+            "|Gamma| / R_eq (text reading): independent of the nodes per cell",
+        ),
+        "station_mean_distance": cf_variable(
+            (), fit.station_mean_distance, "m", "rest-length mean station distance to the target"
+        ),
+        "station_max_distance": cf_variable(
+            (), fit.station_max_distance, "m", "largest station distance to the target"
+        ),
+        "station_mean_distance_rel": cf_variable(
+            (),
+            fit.station_mean_distance_rel,
+            "1",
+            "rest-length mean station distance to the target / R_eq (text reading)",
+        ),
+        "station_max_distance_rel": cf_variable(
+            (),
+            fit.station_max_distance_rel,
+            "1",
+            "largest station distance to the target / R_eq (text reading)",
+        ),
+        "rod_loop": _flag(
+            (),
+            fit.loop,
+            f"a rod loops: largest station distance above {LOOP_DISTANCE_REL:g} R_eq",
         ),
     }
 

@@ -41,6 +41,9 @@ class RodNetwork:
     edge indices in ``stencil_edges``; ``voronoi_lengths`` are the rest Voronoi lengths (m).
     ``fixed_nodes`` are prescribed, moving from ``fixed_start`` to ``fixed_final`` (m).
     ``spring_pairs`` (c, 2) lists the node pairs joined by a spring (empty for shared nodes).
+    ``rod_rest_ends`` (R, 2, 3) holds where each rod really ends in the flat state (m): its end
+    nodes' rest positions, except for an end merged into its crossing, whose stub the network
+    drops; it is the same at every ``nodes_per_cell``.
     """
 
     rest_positions: np.ndarray  # (N, 3)
@@ -59,6 +62,7 @@ class RodNetwork:
     rod_labels: tuple[str, ...] = ()
     merged_ends: tuple[str, ...] = ()
     spring_pairs: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
+    rod_rest_ends: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 3)))
 
     @property
     def n_nodes(self) -> int:
@@ -103,11 +107,14 @@ def network_from_polylines(
     rod_labels: tuple[str, ...] = (),
     merged_ends: tuple[str, ...] = (),
     spring_pairs: np.ndarray | None = None,
+    rod_rest_ends: np.ndarray | None = None,
 ) -> RodNetwork:
     """Build a network from node positions and each rod's ordered node list.
 
-    Nodes are renumbered by reverse Cuthill-McKee on the node graph so that the stiffness
-    matrix has a small bandwidth and factorises cheaply.
+    ``rod_rest_ends`` (R, 2, 3): where the rods end in the flat state (m), when that is not at
+    their end nodes (merged end stubs); default: their end nodes. Nodes are renumbered by
+    reverse Cuthill-McKee on the node graph so that the stiffness matrix has a small bandwidth
+    and factorises cheaply.
     """
     positions = np.asarray(positions, dtype=float)
     rods = [np.asarray(r, dtype=np.int64) for r in rods]
@@ -128,6 +135,13 @@ def network_from_polylines(
         else np.zeros((0, 2), dtype=np.int64)
     )
 
+    ends = (
+        np.array([positions[[r[0], r[-1]]] for r in rods]).reshape(-1, 2, 3)
+        if rod_rest_ends is None
+        else np.asarray(rod_rest_ends, dtype=float)
+    )
+    if ends.shape != (len(rods), 2, 3):
+        raise ValueError(f"rod_rest_ends has shape {ends.shape}, expected ({len(rods)}, 2, 3)")
     edges, edge_rod, stencils, stencil_edges, stencil_rod = [], [], [], [], []
     for r, nodes in enumerate(rods):
         first = len(edges)
@@ -160,6 +174,7 @@ def network_from_polylines(
         rod_labels=tuple(rod_labels),
         merged_ends=tuple(merged_ends),
         spring_pairs=pairs,
+        rod_rest_ends=ends,
     )
 
 
@@ -258,6 +273,7 @@ def gridshell_network(
         tuple(r.label for r in layout.rods),
         tuple(merged),
         pairs,
+        np.array([[[*xy, 0.0] for xy in rod.footprint_ends] for rod in layout.rods]),
     )
 
 

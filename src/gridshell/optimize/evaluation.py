@@ -14,8 +14,11 @@ Checks, in order; the first one that fails gives ``+inf`` and its reason:
 6. GC7, no node below the ground, and the largest axial strain at most ``strain_limit``
    (both are checked; the reason names each one violated).
 
-A design passing all of them scores eq. (22) (``SimulationResult.fit.fitness``, R_eq text
-reading) and the reason ``"ok"``.
+A design passing all of them scores eq. (22) (R_eq text reading) and the reason ``"ok"``:
+by default the paper's node mean (``SimulationResult.fit.fitness``), with
+``FitnessSettings.measure = "station"`` the mean over stations fixed in rest arc length
+(``SimulationResult.fit.station_fitness``, :mod:`gridshell.simulation.shape_fit`), which does
+not move with the nodes per cell.
 
 **Graded values.** Optimisers that must rank infeasible designs (CMA-ES, methods that need
 finite values) can use :meth:`FitnessEvaluator.graded_fitness`: feasible designs keep eq. (22);
@@ -71,7 +74,13 @@ from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.design import Design
 from gridshell.design.genes import check_rods_per_direction, gene_count
 from gridshell.design.layout import FinalAngleReading, check_final_angle_reading
-from gridshell.simulation import SimulationResult, SimulationSettings, simulate
+from gridshell.simulation import (
+    FitnessMeasure,
+    SimulationResult,
+    SimulationSettings,
+    check_fitness_measure,
+    simulate,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -100,7 +109,9 @@ class FitnessSettings:
     instead of ``+inf`` for infeasible designs (histories always store ``+inf``); None chooses per
     optimiser (:func:`gridshell.optimize.run.run_design`: graded for CMA-ES, +inf for the GA as
     in the paper); ``shape_penalty_weight``: weight ``w > 0`` of the excess in the graded value
-    of a shape over the strain limit or below the ground, ``eq22 + w m`` (module docstring).
+    of a shape over the strain limit or below the ground, ``eq22 + w m`` (module docstring);
+    ``measure``: the eq. (22) mean that scores a design, ``"node"`` (the paper's) or
+    ``"station"`` (stations fixed in rest arc length, the same at every resolution).
     """
 
     strain_limit: float = 0.01
@@ -110,6 +121,7 @@ class FitnessSettings:
     final_angle_reading: FinalAngleReading = "polar"
     graded: bool | None = None
     shape_penalty_weight: float = 1.0
+    measure: FitnessMeasure = "node"
 
     def __post_init__(self):
         for name in ("strain_limit", "shape_penalty_weight"):
@@ -117,6 +129,7 @@ class FitnessSettings:
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be finite and > 0, got {value!r}")
         check_final_angle_reading(self.final_angle_reading)
+        check_fitness_measure(self.measure)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -165,7 +178,8 @@ def check_result(result: SimulationResult, settings: FitnessSettings) -> Evaluat
     if result.max_strain > settings.strain_limit:
         reasons.append(f"strain {result.max_strain:.4g} above the limit {settings.strain_limit:g}")
         measure += result.max_strain / settings.strain_limit - 1.0
-    fitness = float(result.fit.fitness)
+    fit = result.fit
+    fitness = float(fit.fitness if settings.measure == "node" else fit.station_fitness)
     if reasons:
         rejected = _reject("shape", "; ".join(reasons), measure, simulated=True)
         if not np.isfinite(fitness):

@@ -110,6 +110,7 @@ def fitness_settings(search_config: Mapping) -> FitnessSettings:
         final_angle_reading=f["final_angle_reading"],
         graded=f["graded"],
         shape_penalty_weight=f["shape_penalty_weight"],
+        measure=f["measure"],
     )
 
 

@@ -126,7 +126,7 @@ def table2_dataset(config: Mapping, name: str) -> xr.Dataset:
     at_search = simulate(design, fitness.simulation)
     ds.attrs |= {
         "role": "paper's Table 2 design at reference fidelity",
-        "search_fitness": float(at_search.fit.fitness),
+        "search_fitness": at_search.fit.measured(fitness.measure),
         "search_fitness_check": _verdict(design, at_search, fitness),
     }
     return ds

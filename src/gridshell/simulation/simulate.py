@@ -236,7 +236,7 @@ def simulate_network(
         selection += "; ended on an unstable equilibrium"
     positions = model.positions(q).copy()
     gc7_ok, z_min = check_gc7(positions)
-    fit = shape_fit(positions, target) if target is not None else None
+    fit = shape_fit(positions, target, network) if target is not None else None
     return SimulationResult(
         network=network,
         model=name,
