@@ -2,5 +2,18 @@
 OBJ, plain JSON and ParaView (VTU/PVD), all read from a result dataset."""
 
 from gridshell.build.cutlist import CUT_LIST_FILES, CutList, cut_list, write_cut_list
+from gridshell.build.export import FORMATS, export
+from gridshell.build.model import BuildModel, build_model
+from gridshell.build.plain import JSON_SCHEMA
 
-__all__ = ["CUT_LIST_FILES", "CutList", "cut_list", "write_cut_list"]
+__all__ = [
+    "CUT_LIST_FILES",
+    "FORMATS",
+    "JSON_SCHEMA",
+    "BuildModel",
+    "CutList",
+    "build_model",
+    "cut_list",
+    "export",
+    "write_cut_list",
+]

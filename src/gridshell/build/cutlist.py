@@ -3,8 +3,8 @@
 Per rod: its flat length, the stations of its crossings measured along the flat rod from its
 start end (the end at the negative x or y of the footprint), its two ends in the footprint and
 on the final boundary, section and material. Per crossing: its two rods (the x-family rod
-first), both stations and its deployed position. Every number comes from the result dataset;
-lengths in m in the CSV files, in mm in the Markdown.
+first), both stations, its deployed position and its node(s) in the dataset. Every number
+comes from the result dataset; lengths in m in the CSV files, in mm in the Markdown.
 
 A rod end that the simulation merged into a nearby crossing (see
 :mod:`gridshell.mechanics.network`) keeps its true footprint position here: the rod is cut to
@@ -134,6 +134,8 @@ def cut_list(ds: xr.Dataset, source="dataset") -> CutList:
                 "rod_b": rod_b,
                 "label_b": labels[rod_b],
                 "station_b_m": station(rod_b, node_b),
+                "node_a": node_a,
+                "node_b": node_b,
                 **dict(zip(("x_m", "y_m", "z_m"), deployed[node_a], strict=True)),
             }
         )
