@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from gridshell.build.files import write_atomically
+from gridshell.io import write_atomically
 from gridshell.reporting.result_fields import (
     check_deployed,
     describe,

@@ -6,8 +6,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from gridshell.build.files import write_atomically
 from gridshell.build.model import BuildModel
+from gridshell.io import write_atomically
 
 JSON_SCHEMA = "gridshell-build/1"
 

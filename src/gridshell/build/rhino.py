@@ -15,8 +15,8 @@ from pathlib import Path
 
 import rhino3dm
 
-from gridshell.build.files import write_atomically
 from gridshell.build.model import BuildModel
+from gridshell.io import write_atomically
 
 RHINO_VERSION = 8
 STATES = ("flat", "deployed")

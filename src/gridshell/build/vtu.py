@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gridshell.build.files import write_atomically
 from gridshell.build.model import BuildModel
+from gridshell.io import write_atomically
 
 VTK_POLY_LINE = 4
 FAMILY_CODE = {"x": 0, "y": 1}

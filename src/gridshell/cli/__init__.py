@@ -1,6 +1,7 @@
 """Command line interface: ``gridshell <subcommand> ...``.
 
-Each subcommand has a module (:mod:`.simulate`, :mod:`.design`, :mod:`.study`) with an
+Each subcommand has a module (:mod:`.simulate`, :mod:`.design`, :mod:`.study`, and
+:mod:`.build` for ``cutlist``, ``export`` and ``view``) with an
 ``add_<name>`` function that registers its arguments and a ``cmd_<name>`` function that runs
 it. Invalid input (a ``ValueError`` from the library or from parsing) ends
 the program with a one-line message on stderr and exit code 2, like argparse's own errors.
@@ -15,6 +16,7 @@ import contextlib
 import logging
 from collections.abc import Iterator
 
+from gridshell.cli.build import add_build
 from gridshell.cli.design import add_design
 from gridshell.cli.simulate import add_simulate
 from gridshell.cli.study import add_study
@@ -38,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_simulate(subparsers)
     add_design(subparsers)
     add_study(subparsers)
+    add_build(subparsers)
     return parser
 
 
