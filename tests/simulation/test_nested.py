@@ -11,7 +11,6 @@ from gridshell.design.design import Design, paper_design
 from gridshell.design.initial_guess import initial_genes
 from gridshell.mechanics.network import gridshell_network
 from gridshell.mechanics.section import Section
-from gridshell.mechanics.symmetry import symmetry_group
 from gridshell.simulation import SimulationSettings, simulate, simulate_network
 from gridshell.surfaces import paper_target
 
@@ -213,20 +212,11 @@ def test_multistable_design_follows_the_branch_of_its_coarse_solve():
     assert "(t <= 3 s)" in dynamic.selection and "(t <= 3 s)" not in static.selection
 
 
-def mirror_gap(a, b) -> float:
-    """Largest node distance between ``a`` and the nearest mirror image of ``b`` (m)."""
-    group = symmetry_group(b.network)
-    return min(
-        float(np.linalg.norm(a.positions[perm] - b.positions @ g.T, axis=1).max())
-        for g, perm in group
-    )
-
-
 @pytest.mark.slow
-def test_asymmetric_coarse_state_is_finished_on_all_dofs():
-    """The 18-rod initial Gaussian design ends on a symmetric saddle and leaves it; the coarse
-    state is asymmetric, the finish works on all free DOFs and lands on the plain fine state
-    or its mirror image (which one follows the coarse escape)."""
+def test_asymmetric_coarse_state_is_finished_on_the_mirrors_it_keeps():
+    """The 18-rod initial Gaussian design ends on a symmetric saddle and leaves it, keeping 4 of
+    the 8 mirrors; the finish works on the unknowns of those 4 and lands on the plain fine
+    state (both report the same canonical mirror image of the broken state)."""
     design = gaussian_initial(9)
     plain = simulate(design, SimulationSettings(nodes_per_cell=16))
     assert plain.converged and "left it" in plain.symmetry
@@ -235,9 +225,10 @@ def test_asymmetric_coarse_state_is_finished_on_all_dofs():
             design, SimulationSettings(nodes_per_cell=16, coarse_nodes_per_cell=coarse)
         )
         assert nested.converged and nested.stability.stable
-        assert nested.symmetry == "none (coarse equilibrium asymmetric: all free DOFs)"
+        assert nested.symmetry.startswith("4-fold mirror symmetry")
+        assert nested.symmetry.endswith("(coarse equilibrium keeps 4 of 8 mirrors)")
         assert "then left an unstable equilibrium" in nested.selection
-        assert mirror_gap(nested, plain) <= SAME
+        assert np.linalg.norm(nested.positions - plain.positions, axis=1).max() <= SAME
         assert sum(nested.energies.values()) == pytest.approx(sum(plain.energies.values()))
 
 

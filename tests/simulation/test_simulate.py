@@ -140,8 +140,8 @@ def test_warm_start_reaches_the_same_equilibrium_faster(hemisphere_static):
 
 def test_warm_start_from_an_asymmetric_equilibrium_keeps_it():
     """The 18-rod initial Gaussian design leaves a symmetric saddle. A warm start from that
-    asymmetric state works on all free DOFs (a symmetry reduction would project it back onto the
-    saddle) and stays on its stable branch."""
+    state works on the unknowns of the mirrors it keeps (the full reduction would project it
+    back onto the saddle) and stays on its stable branch."""
     target = paper_target("gaussian")
     genes = np.array(initial_genes(target, 9))
     settings = SimulationSettings(nodes_per_cell=2)
@@ -151,7 +151,9 @@ def test_warm_start_from_an_asymmetric_equilibrium_keeps_it():
     warm = simulate(Design(target, 9, genes), settings, warm_start=base)
     assert warm.converged and warm.stability.stable
     assert warm.selection == "warm start from a nearby design's equilibrium (keeps its branch)"
-    assert warm.symmetry == "none (warm start asymmetric: all free DOFs)"
+    assert warm.symmetry == (
+        "4-fold mirror symmetry: 675 free DOFs -> 172 unknowns (warm start keeps 4 of 8 mirrors)"
+    )
     assert np.linalg.norm(warm.positions - base.positions, axis=1).max() < 0.01
 
 

@@ -8,11 +8,12 @@ from scipy.sparse import csc_matrix
 from gridshell.solvers.banded import SymmetricBand
 from gridshell.solvers.linalg import (
     factor_symmetric,
+    first_definite_shift,
+    lowest_mode,
     negative_curvature_direction,
     shifted,
     solve_pivoted,
 )
-from gridshell.solvers.newton import first_definite_shift
 
 
 def _banded_matrix(n, bandwidth, shift, seed):
@@ -129,3 +130,20 @@ def test_bisected_shift_is_the_first_definite_one(seed, growth):
             )
     k, factor = first_definite_shift(H, 1e-12, 1.5, 3)
     assert (k, factor) == (3, None)
+
+
+@pytest.mark.parametrize("n", [50, 300, 900])
+@pytest.mark.parametrize("storage", ["band", "sparse"])
+def test_lowest_mode_is_the_smallest_eigenpair(n, storage):
+    """Dense LAPACK for small systems, shift-invert Lanczos above: the smallest eigenvalue and
+    its eigenvector, the same on every call (fixed start vector); None when definite."""
+    dense, perm = _banded_matrix(n, 4, 0.2, 7)
+    H = _band(dense, perm, 4) if storage == "band" else csc_matrix(dense)
+    values, vectors = np.linalg.eigh(dense)
+    value, vector = lowest_mode(H)
+    assert value == pytest.approx(values[0], rel=1e-8)
+    assert abs(vector @ vectors[:, 0]) == pytest.approx(1.0, abs=1e-8)
+    np.testing.assert_array_equal(lowest_mode(H)[1], vector)
+    definite, _ = _banded_matrix(n, 4, 20.0, 7)
+    stored = _band(definite, perm, 4) if storage == "band" else csc_matrix(definite)
+    assert lowest_mode(stored) is None

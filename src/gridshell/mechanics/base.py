@@ -64,6 +64,12 @@ class NetworkModel:
         _, _, blocks = self.evaluate(q, True)
         return self._free_assembler.hessian(blocks)
 
+    def free_system(self, q: np.ndarray):
+        """The same Hessian in the storage it factorises fastest in (a band in a
+        bandwidth-reducing order; :meth:`gridshell.solvers.assembly.DofAssembler.system`)."""
+        _, _, blocks = self.evaluate(q, True)
+        return self._free_assembler.system(blocks)
+
     def add_springs(
         self, q: np.ndarray, energy: float, grad: np.ndarray, blocks, want_hessian: bool
     ):

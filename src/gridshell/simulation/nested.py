@@ -13,9 +13,9 @@ equilibrium then run on the fine network as in the plain solve
 
 The coarse continuation selects the branch. Where a design is multistable, the plain fine
 continuation may take another branch than the coarse one; the result's ``selection`` names the
-coarse solve that chose it. A coarse state that left a symmetric saddle is asymmetric; the
-fine Newton then works on all free DOFs (a symmetry reduction would project it back onto the
-saddle), so the fine state is the mirror image the coarse escape chose.
+coarse solve that chose it. A coarse state that left a symmetric saddle keeps only part of the
+mirrors; the fine Newton then works on the unknowns of that part (the full reduction would
+project it back onto the saddle), so the fine state is the mirror image the coarse escape chose.
 """
 
 from __future__ import annotations
@@ -27,7 +27,8 @@ import numpy as np
 
 from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.prolongation import edges_per_cell, prolongate
-from gridshell.mechanics.symmetry import symmetry_group
+from gridshell.mechanics.subsymmetry import invariant_part, same_mirrors, stabiliser
+from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
 from gridshell.simulation.settings import SimulationSettings
 from gridshell.solvers.dofmap import DofMap
 
@@ -104,27 +105,23 @@ def nested_start(
 def fit_to_reduction(
     model, network: RodNetwork, positions: np.ndarray, symmetry: str, what: str
 ) -> tuple[np.ndarray, str]:
-    """A start state (m, on ``network``) for Newton on ``model``'s unknowns, and the symmetry
-    note. On a symmetry reduction, a symmetric state is symmetrised exactly (the reduction keeps
-    the components it pins); an asymmetric one (``what`` left a saddle, say) puts the model on
-    all free DOFs instead: the reduction would project it onto a symmetric state."""
+    """A start state (m, on ``network``, which may be coarser than ``model.network``) for
+    Newton on ``model``'s unknowns, and the symmetry note. On a symmetry reduction, the state is
+    symmetrised exactly onto the mirrors it keeps (all of them for a symmetric state; for one
+    that left a saddle, the subgroup the escape kept) and the model is put on the unknowns of
+    that subgroup: a reduction by mirrors the state breaks would project it back onto the
+    saddle."""
     if model.dofs.n_reduced == len(model.free) or len(network.spring_pairs):
         return positions, symmetry  # no reduction (none uses spring-joined node pairs)
     group = symmetry_group(network)
-    if asymmetry(positions, group) <= ASYMMETRY_TOL:
-        return symmetrised(positions, group), symmetry
-    model.use_dofmap(DofMap.identity(model.free))
-    return positions, f"none ({what} asymmetric: all free DOFs)"
-
-
-def asymmetry(positions: np.ndarray, group: list[tuple[np.ndarray, np.ndarray]]) -> float:
-    """Largest distance (m) between a node and the mirror image of its mirror node, over the
-    network's symmetry ``group`` (:func:`gridshell.mechanics.symmetry.symmetry_group`)."""
-    return max(
-        (float(np.abs(positions[perm] - positions @ g.T).max()) for g, perm in group), default=0.0
+    kept = stabiliser(positions, group, ASYMMETRY_TOL)
+    if len(kept) == len(group):
+        return invariant_part(positions, group), symmetry
+    model_kept = same_mirrors(symmetry_group(model.network), kept)
+    model.use_dofmap(
+        symmetric_dofmap(model.network, model.free, model_kept)
+        if len(model_kept) > 1
+        else DofMap.identity(model.free)
     )
-
-
-def symmetrised(positions: np.ndarray, group: list[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
-    """The mean of a state's mirror images (m): the nearest state with the group's symmetry."""
-    return sum(positions[perm] @ g for g, perm in group) / len(group)
+    note = f"{model.dofs.description} ({what} keeps {len(kept)} of {len(group)} mirrors)"
+    return invariant_part(positions, kept), note

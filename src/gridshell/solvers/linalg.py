@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import LinAlgError, cho_factor, cho_solve, eigh, lu_factor, lu_solve
 from scipy.sparse import identity, issparse
-from scipy.sparse.linalg import splu, spsolve_triangular
+from scipy.sparse.linalg import LinearOperator, eigsh, splu, spsolve_triangular
 from threadpoolctl import ThreadpoolController
 
 from gridshell.solvers.banded import SymmetricBand
@@ -111,3 +111,61 @@ def shifted(H, mu: float):
     if issparse(H):
         return H + mu * identity(H.shape[0], format="csc")
     return H + mu * np.eye(H.shape[0])
+
+
+def first_definite_shift(H, mu: float, growth: float, max_tries: int):
+    """(k, factor of H + mu_k I) for the first k <= ``max_tries`` of the shifts mu_1 = mu,
+    mu_(k+1) = growth mu_k that make the indefinite H positive definite, or (max_tries, None).
+
+    A larger shift keeps a positive definite matrix positive definite, so bisection finds the k
+    that trying k = 1, 2, ... in turn would, with about log2(max_tries) + 1 factorisations."""
+    shifts = [mu]
+    for _ in range(max_tries - 1):
+        shifts.append(shifts[-1] * growth)
+
+    def definite_factor(k):
+        factor, definite = factor_symmetric(shifted(H, shifts[k - 1]))
+        return factor if definite else None
+
+    best = definite_factor(max_tries)
+    if best is None:
+        return max_tries, None
+    low, high = 0, max_tries  # H + mu_low I is indefinite (mu_0 = 0), H + mu_high I is not
+    while high - low > 1:
+        middle = (low + high) // 2
+        factor = definite_factor(middle)
+        if factor is None:
+            low = middle
+        else:
+            high, best = middle, factor
+    return high, best
+
+
+def lowest_mode(H, tol: float = 1e-8) -> tuple[float, np.ndarray] | None:
+    """Smallest eigenvalue of a symmetric H and its unit eigenvector, or None when H is positive
+    definite.
+
+    Dense (up to ``DENSE_LIMIT`` unknowns): LAPACK. Larger: shift-invert Lanczos (ARPACK) about
+    -mu, with mu the first diagonal shift of :func:`first_definite_shift` that makes H + mu I
+    positive definite; every eigenvalue then exceeds -mu, so the one nearest -mu is the
+    smallest, and each Lanczos step is a solve with the Cholesky factor of H + mu I. The start
+    vector is fixed, so the answer is reproducible."""
+    if isinstance(H, SymmetricBand) and H.shape[0] <= DENSE_LIMIT:
+        H = H.toarray()
+    if not issparse(H) and not isinstance(H, SymmetricBand):
+        values, vectors = eigh(H, subset_by_index=[0, 0], check_finite=False)
+        return (float(values[0]), vectors[:, 0]) if values[0] < 0 else None
+    if factor_symmetric(H)[1]:
+        return None
+    diag = np.abs(H.diagonal())
+    mu = 1e-6 * (diag.mean() if diag.size and diag.mean() > 0 else 1.0)
+    tries, factor = first_definite_shift(H, mu, 10.0, 12)
+    if factor is None:
+        return None
+    mu *= 10.0 ** (tries - 1)
+    n = H.shape[0]
+    operator = LinearOperator((n, n), matvec=lambda v: H @ v, dtype=float)
+    inverse = LinearOperator((n, n), matvec=factor.solve, dtype=float)
+    start = np.random.default_rng(0).standard_normal(n)
+    values, vectors = eigsh(operator, k=1, sigma=-mu, OPinv=inverse, v0=start, tol=tol)
+    return (float(values[0]), vectors[:, 0]) if values[0] < 0 else None

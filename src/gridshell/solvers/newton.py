@@ -19,8 +19,8 @@ import numpy as np
 
 from gridshell.solvers.linalg import (
     factor_symmetric,
+    first_definite_shift,
     negative_curvature_direction,
-    shifted,
     solve_pivoted,
 )
 
@@ -95,34 +95,6 @@ def _descent_step(H, g: np.ndarray, q: np.ndarray, settings: NewtonSettings):
     if v is not None:
         d = d + max(np.abs(d).max(), 1e-4 * (1.0 + np.abs(q).max())) * v
     return d, tries, None
-
-
-def first_definite_shift(H, mu: float, growth: float, max_tries: int):
-    """(k, factor of H + mu_k I) for the first k <= ``max_tries`` of the shifts mu_1 = mu,
-    mu_(k+1) = growth mu_k that make the indefinite H positive definite, or (max_tries, None).
-
-    A larger shift keeps a positive definite matrix positive definite, so bisection finds the k
-    that trying k = 1, 2, ... in turn would, with about log2(max_tries) + 1 factorisations."""
-    shifts = [mu]
-    for _ in range(max_tries - 1):
-        shifts.append(shifts[-1] * growth)
-
-    def definite_factor(k):
-        factor, definite = factor_symmetric(shifted(H, shifts[k - 1]))
-        return factor if definite else None
-
-    best = definite_factor(max_tries)
-    if best is None:
-        return max_tries, None
-    low, high = 0, max_tries  # H + mu_low I is indefinite (mu_0 = 0), H + mu_high I is not
-    while high - low > 1:
-        middle = (low + high) // 2
-        factor = definite_factor(middle)
-        if factor is None:
-            low = middle
-        else:
-            high, best = middle, factor
-    return high, best
 
 
 def _line_search(objective: Objective, q, phi, g, d, residual, settings: NewtonSettings):
