@@ -245,6 +245,22 @@ class Target:
             return x**2 / p["a_E"] ** 2 + y**2 / p["b_E"] ** 2 + z**2 / p["c_E"] ** 2 - 1.0
         return self._surface.f(x, y) - z
 
+    def residual_gradient(self, points) -> np.ndarray:
+        """dΓ/d(x, y, z) of :meth:`residual` at points (N, 3) in m, shape (N, 3) (Γ's unit
+        per m), e.g. for the derivative of eq. (22) with respect to node positions."""
+        x, y, z = _as_points(points).T
+        p = self.params
+        if self.kind == "hemisphere":
+            return np.stack([2.0 * x, 2.0 * y, 2.0 * z], axis=1)
+        if self.kind == "paraboloid":
+            r2 = p["r_F"] ** 2
+            return np.stack([2.0 * x / r2, 2.0 * y / r2, np.full_like(z, 1.0 / p["h_P"])], axis=1)
+        if self.kind == "semi-ellipsoid":
+            axes = np.array([p["a_E"], p["b_E"], p["c_E"]])
+            return 2.0 * np.stack([x, y, z], axis=1) / axes**2
+        f_x, f_y = self._surface.f_x, self._surface.f_y
+        return np.stack(np.broadcast_arrays(f_x(x, y), f_y(x, y), -1.0), axis=1).astype(float)
+
     # -- integrals (eqs. (19)-(21)) ------------------------------------------
 
     @cached_property

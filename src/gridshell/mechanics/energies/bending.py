@@ -14,6 +14,10 @@ positions only through u, the gradient and the exact Hessian follow from the cha
     d2E/da db = K [f'' g_a g_b^T / (|a||b|) + f' (I - a^a^T - b^b^T + u a^ b^T) / (|a||b|)]
     d2E/da2   = K [f'' g_a g_a^T / |a|^2 - f' (g_a a^T + a^ g_a^T + u (I - a^a^T)) / |a|^2]
 
+E is inversely proportional to lv at fixed positions, so the mixed derivative of the gradient
+with respect to the rest Voronoi length is d2E/dx dlv = -(dE/dx) / lv
+(:func:`bend_voronoi_derivatives`).
+
 f = |a^ - b^|^2 / |a^ + b^|^2 is evaluated in that form, accurate near straight and near the
 hairpin alike. Element DOF order is [x0 (3), x1 (3), x2 (3)]; energy [J], gradient [N],
 Hessian [N/m].
@@ -182,3 +186,13 @@ def bend_batch(X, triplets, voronoi_lengths, EI, want_hessian):
             X, i0, i1, i2, voronoi_lengths[k], EI[k], k, grads, hessians, want_hessian, work
         )
     return energy, grads, hessians
+
+
+def bend_voronoi_derivatives(X, triplets, voronoi_lengths, EI):
+    """d(gradient)/d(rest Voronoi length) at every interior node: (s, 9) [N/m], rows ordered as
+    in :func:`bend_batch`. The energy is K f(u) with K = 2 EI / lv, so this is -grad / lv.
+
+    Arguments as for :func:`bend_batch`.
+    """
+    grads = bend_batch(X, triplets, voronoi_lengths, EI, False)[1]
+    return -grads / np.asarray(voronoi_lengths, dtype=float)[:, None]

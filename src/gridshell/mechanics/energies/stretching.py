@@ -6,6 +6,11 @@ and axial stiffness EA [N]:
     E = 1/2 EA (l/lr - 1)^2 lr                              [J]
     dE/de = EA (l/lr - 1) t,  t = e / l                     [N]
     d2E/de2 = EA [(1/lr - 1/l) I + t t^T / l]               [N/m]
+    d2E/de dlr = -EA l / lr^2 t                             [N/m]
+
+The last, the mixed derivative of the gradient with respect to the rest length, is what the
+sensitivity of an equilibrium to its rest geometry needs
+(:func:`stretch_rest_length_derivatives`).
 
 The Hessian is kept exact, so it is indefinite in compression (l < lr); the solver handles
 indefiniteness. Element DOF order is [x0 (3), x1 (3)]. A vanishing edge is guarded by
@@ -89,6 +94,33 @@ def stretch_batch(X, edges, rest_lengths, EA, want_hessian):
             raise ValueError("rest lengths must be positive")
         energy += _stretch_into(X, i0, i1, rest_lengths[k], EA[k], k, grads, hessians, want_hessian)
     return energy, grads, hessians
+
+
+@njit(cache=True)
+def stretch_rest_length_derivatives(X, edges, rest_lengths, EA):
+    """d(gradient)/d(rest length) of every edge: (m, 6) [N/m], rows ordered as in
+    :func:`stretch_batch` ([x_edges[k,0], x_edges[k,1]]); row k is -EA l / lr^2 (-t, t).
+
+    X: (N, 3) node positions [m]; edges: (m, 2) int64; rest_lengths: (m,) [m] > 0; EA: (m,) [N].
+    """
+    m = edges.shape[0]
+    if rest_lengths.shape[0] != m or EA.shape[0] != m:
+        raise ValueError("rest_lengths and EA must have one entry per edge")
+    out = np.empty((m, 6))
+    for k in range(m):
+        i0 = edges[k, 0]
+        i1 = edges[k, 1]
+        if not rest_lengths[k] > 0.0:
+            raise ValueError("rest lengths must be positive")
+        ex = X[i1, 0] - X[i0, 0]
+        ey = X[i1, 1] - X[i0, 1]
+        ez = X[i1, 2] - X[i0, 2]
+        length = np.sqrt(ex * ex + ey * ey + ez * ez)
+        safe = max(length, LENGTH_FLOOR * rest_lengths[k])
+        c = -EA[k] * length / (rest_lengths[k] * rest_lengths[k] * safe)
+        out[k, 0], out[k, 1], out[k, 2] = -c * ex, -c * ey, -c * ez
+        out[k, 3], out[k, 4], out[k, 5] = c * ex, c * ey, c * ez
+    return out
 
 
 def axial_strain(X, edges, rest_lengths):
