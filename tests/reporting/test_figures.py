@@ -97,7 +97,7 @@ def test_study_figures_and_tables(tmp_path, hemisphere, history):
 
 
 def test_summary_sets_the_goal_from_the_paper_and_its_own_design(hemisphere, history):
-    ours = hemisphere.assign_attrs(fitness_check="ok")
+    ours = hemisphere.assign_attrs(fitness_check="ok").assign(rod_loop=0)  # valid
     fitness, search = float(ours.fitness), float(history.final_fitness)  # 0.09 at search
 
     def own(factor, check="ok"):
@@ -119,4 +119,40 @@ def test_summary_sets_the_goal_from_the_paper_and_its_own_design(hemisphere, his
     assert row["Table 2 design valid (reference)"].startswith("strain")
     unstable = ours.assign_attrs(fitness_check="unstable equilibrium")
     row = tables.summary([history], [unstable], [ours], [invalid]).iloc[0]
-    assert row["valid"] == "unstable equilibrium" and row["meets goal (reference)"] == "no"
+    assert row["valid"] == "no" and row["why not"] == "unstable equilibrium"
+    assert row["meets goal (reference)"] == "no"
+
+
+def test_a_rod_loop_makes_a_run_invalid_and_says_how_far(hemisphere, history):
+    looping = hemisphere.assign_attrs(fitness_check="ok").assign(
+        rod_loop=1, station_max_distance_rel=0.0731
+    )
+    row = tables.summary([history], [looping], [hemisphere]).iloc[0]
+    assert row["valid"] == "no" and row["meets goal (reference)"] == "no"
+    assert row["why not"] == "rod loop: a station 7.31 % of R_eq from the target (bound 5 %)"
+
+
+def test_rod_counts_without_a_table2_design_take_the_paper_value_as_goal():
+    assert tables.paper_number("about 0.12") == 0.12 and tables.paper_number(0.15) == 0.15
+    assert np.isnan(tables.paper_number(""))
+
+
+def test_the_design_summary_spreads_the_seeds(hemisphere, history):
+    """Three seeds of one design: best / median / worst fitness, counts of valid runs and of
+    runs meeting the goal, each reason once with its seeds, medians of the cost."""
+    runs = []
+    for seed, (fitness, check) in enumerate(((0.004, "ok"), (0.02, "ok"), (0.009, "GC7: x"))):
+        ref = hemisphere.assign(fitness=fitness, rod_loop=0).assign_attrs(fitness_check=check)
+        run = history.assign_attrs(seed=seed).assign(total_simulations=100 * (seed + 1))
+        runs.append((run, ref))
+    table = tables.summary([h for h, _ in runs], [r for _, r in runs], [hemisphere])
+    row = tables.design_summary(table).iloc[0]
+    assert row["seeds"] == 3 and row["fitness"] == "0.004 / 0.009 / 0.02"
+    assert row["valid"] == "2 of 3" and row["why not"] == "GC7: x (seed 2)"
+    assert row["goal"] == 0.068 and row["meets goal"] == "2 of 3"
+    assert row["simulations"] == 200
+    assert row["max distance / R_eq [%]"] == pytest.approx(
+        100 * float(hemisphere.station_max_distance_rel)
+    )
+    single = tables.design_summary(table.iloc[:1]).iloc[0]
+    assert single["fitness"] == "0.004" and single["valid"] == "yes"

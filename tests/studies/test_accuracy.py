@@ -71,6 +71,11 @@ def test_cli_writes_dataset_figures_and_tables(quick, ds):
     k1 = int(np.flatnonzero((ds.nodes_per_cell.values == 1) & (ds.knob.values != "grid"))[0])
     assert float(ds.max_distance[0, k1]) > 5e-3
     assert int(ds.rankable[0]) == 1
+    # at the search's K = 4 the node mean carries its sampling bias, the station mean does not
+    k4 = int(np.flatnonzero((ds.nodes_per_cell.values == 4) & (ds.knob.values == "default"))[0])
+    assert float(ds.station_fitness_rel_error[0, k4]) < 0.01
+    assert float(ds.station_fitness_rel_error[0, k4]) < float(ds.fitness_rel_error[0, k4]) / 2
+    assert float(ds.reference_check_station_fitness_rel[0]) < 0.01
     assert ds.sizes["rods"] == 2 and np.all(np.diff(ds.scaling_free_dofs.values) > 0)
 
 

@@ -14,5 +14,5 @@ with pipeline.job_log(snakemake.log[0]) as log:
         [read_dataset(p) for p in inp.initials],
         [read_dataset(p) for p in inp.table2],
     )
-    tables.write_table(summary, out.summary_csv, out.summary_md)
+    tables.write_summary(summary, out.summary_csv, out.summary_md)
     log.info(summary.to_string())

@@ -85,8 +85,39 @@ def _accuracy_reference(path: Path) -> str:
             "reference max strain": ds.reference_max_strain.values,
             "self-check max dist [mm]": 1e3 * ds.reference_check_distance.values,
             "self-check fitness err [%]": 1e2 * ds.reference_check_fitness_rel.values,
+            "self-check station fitness err [%]": 1e2
+            * ds.reference_check_station_fitness_rel.values,
         }
     ).to_markdown(index=False, floatfmt=".4g")
+
+
+def _accuracy_resolution(path: Path) -> str:
+    """Fitness error of each resolution K (edges per grid cell, default static setting
+    otherwise) against the reference, for the paper's node mean and the station mean, per
+    target; with the max node distance, the shape's own error."""
+    import pandas as pd
+    import xarray as xr
+
+    ds = xr.load_dataset(path)
+    runs = [
+        int(r) for r in ds.run.values if str(ds.knob.values[r]) in ("default", "nodes_per_cell")
+    ]
+    runs.sort(key=lambda r: int(ds.nodes_per_cell.values[r]))
+    table = pd.DataFrame({"K": [int(ds.nodes_per_cell.values[r]) for r in runs]})
+    for target in ds.target.values:
+        t = ds.sel(target=target)
+        table[f"{target} max dist [mm]"] = 1e3 * t.max_distance.values[runs]
+        table[f"{target} node err [%]"] = 1e2 * t.fitness_rel_error.values[runs]
+        table[f"{target} station err [%]"] = 1e2 * t.station_fitness_rel_error.values[runs]
+    return table.to_markdown(index=False, floatfmt=".3g")
+
+
+def _summary_runs(path: Path) -> str:
+    """Every run of the study, all columns of ``summary.csv``."""
+    import pandas as pd
+
+    table = pd.read_csv(path, keep_default_na=False, na_values=[""])
+    return table.to_markdown(index=False, floatfmt=".4g")
 
 
 def _initial_guesses(path: Path) -> str:
@@ -213,6 +244,7 @@ def _pipeline_jobs(path: Path) -> str:
 
 SOURCES = {
     "summary": Source("results/tables/summary.md", STUDY),
+    "summary_runs": Source("results/tables/summary.csv", STUDY, _summary_runs),
     "table2": Source("results/tables/table2.md", STUDY),
     "joint_methods": Source("results/studies/solvers/solvers.nc", STUDY, _solver_study),
     "accuracy_pareto": Source("results/studies/accuracy/accuracy_pareto.md", STUDY),
@@ -223,6 +255,9 @@ SOURCES = {
     ),
     "accuracy_reference": Source(
         "results/studies/accuracy/accuracy.nc", STUDY, _accuracy_reference
+    ),
+    "accuracy_resolution": Source(
+        "results/studies/accuracy/accuracy.nc", STUDY, _accuracy_resolution
     ),
     "accuracy_thresholds": Source(
         "results/studies/accuracy/accuracy.nc", STUDY, _accuracy_thresholds

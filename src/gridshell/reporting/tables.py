@@ -3,17 +3,31 @@
 - :func:`table2`: the best chromosome of every design, one column per design, genes as rows
   (the paper's Table 2; radii in m, angles in rad).
 - :func:`summary`: one row per target × rod count × optimizer × seed: fitness (eq. 22, both
-  readings of R_eq) at search and reference fidelity, node-to-surface distances (mm), strain,
+  readings of R_eq, node and station means) at search and reference fidelity, distances to the
+  target (mm, and the largest station distance relative to R_eq, the rod-loop measure), strain,
   stability, simulations and wall time, next to the paper's reported fitness and, for the
-  10-rod paper targets, the paper's own Table 2 design re-simulated at the same settings and
-  whether ours meets the lower of the two.
+  10-rod paper targets, the paper's own Table 2 design re-simulated at the same settings; the
+  goal and whether the run is valid and meets it.
+- :func:`design_summary`: what a reader needs, one row per design (target × rod count ×
+  optimizer) over its seeds: fitness at the reference resolution (best / median / worst with
+  several seeds), goal, how many seeds meet it and are valid, why the others are not, the
+  largest station distance relative to R_eq, simulations and time.
 
-:func:`write_table` writes a table as CSV and Markdown.
+A run is *valid* when the search's checks pass at the reference resolution (converged, stable,
+GC7, strain at most the limit) and no rod loops (``rod_loop``: a station farther than
+``LOOP_DISTANCE_REL`` R_eq from the target). The *goal* is the lower of the paper's printed
+fitness and that of the paper's own Table 2 design re-simulated at the same fidelity, where
+that design passes the same checks; for rod counts without a Table 2 design, the paper's
+printed value ("about 0.12" reads 0.12).
+
+:func:`write_table` writes a table as CSV and Markdown; :func:`write_summary` the runs as CSV
+and the design summary as Markdown.
 """
 
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -22,6 +36,7 @@ import pandas as pd
 import xarray as xr
 
 from gridshell.design.design import paper_reference
+from gridshell.simulation import LOOP_DISTANCE_REL
 from gridshell.surfaces import PAPER_TARGETS, paper_target
 
 
@@ -70,13 +85,38 @@ def printed_fitness(ds: xr.Dataset) -> float | str:
     return reported.get(f"{kind}_by_rods", {}).get(rods, "")
 
 
+def paper_number(value) -> float:
+    """A reported fitness as a number: 0.15 -> 0.15, "about 0.12" -> 0.12, "" -> NaN."""
+    if isinstance(value, (int, float)):
+        return float(value)
+    found = re.search(r"\d*\.?\d+(?:[eE][-+]?\d+)?", str(value))
+    return float(found.group()) if found else np.nan
+
+
 def _finite(value) -> float:
     value = float(value)
     return value if np.isfinite(value) else np.nan
 
 
+def verdict(reference: xr.Dataset) -> tuple[bool, str]:
+    """(valid, why not) of a design at reference fidelity: the search's checks there
+    (attribute ``fitness_check``) and no rod loop."""
+    reasons = []
+    check = reference.attrs.get("fitness_check", "")
+    if check != "ok":
+        reasons.append(check or "not checked")
+    if int(reference.rod_loop):
+        reasons.append(
+            f"rod loop: a station {100 * float(reference.station_max_distance_rel):.3g} % of "
+            f"R_eq from the target (bound {100 * LOOP_DISTANCE_REL:g} %)"
+        )
+    return not reasons, "; ".join(reasons)
+
+
 def summary_row(history: xr.Dataset, reference: xr.Dataset, initial: xr.Dataset) -> dict:
-    """One summary row for a run (distances in mm, strain in %, time in s)."""
+    """One summary row for a run (distances in mm, strain and relative distances in %, time
+    in s)."""
+    valid, why = verdict(reference)
     return {
         "target": reference.attrs["target_name"],
         "rods": rod_count(reference),
@@ -86,52 +126,56 @@ def summary_row(history: xr.Dataset, reference: xr.Dataset, initial: xr.Dataset)
         "final fitness (search)": _finite(history.final_fitness),
         "fitness (eq. 22)": _finite(reference.fitness),
         "fitness (printed R_eq)": _finite(reference.fitness_printed_req),
+        "station fitness": _finite(reference.station_fitness),
         "paper fitness": printed_fitness(reference),
         "mean distance [mm]": 1e3 * float(reference.mean_distance),
         "max distance [mm]": 1e3 * float(reference.max_distance),
+        "station max distance [mm]": 1e3 * float(reference.station_max_distance),
+        "max distance / R_eq [%]": 100 * float(reference.station_max_distance_rel),
+        "rod loop": "yes" if int(reference.rod_loop) else "no",
         "max strain [%]": 100 * float(reference.max_abs_strain),
         "stable": "yes" if int(reference.stable) else "no",
         "generations": int(history.sizes["generation"]),
         "simulations": int(history.total_simulations),
         "wall time [s]": float(history.wall_time[-1]),
         "final reason": str(history.final_fitness.attrs.get("reason", "")),
+        "valid": "yes" if valid else "no",
+        "why not": why,
     }
 
 
-def goal_columns(history: xr.Dataset, reference: xr.Dataset, table2: xr.Dataset | None) -> dict:
-    """Our design against the paper's Table 2 design, at search and at reference fidelity.
+def goal_columns(
+    history: xr.Dataset, reference: xr.Dataset, table2: xr.Dataset | None, valid: bool
+) -> dict:
+    """Our design against the goal, at search and at reference fidelity.
 
     At each fidelity the goal is the lower of the paper's printed fitness and the eq. (22)
-    fitness of the paper's own design re-simulated at that fidelity, where that design passes
-    the search's checks; ours meets it when it is valid and at or below it. ``valid`` is the
-    verdict on our design at reference fidelity."""
-    printed = printed_fitness(reference)
-    columns = {"valid": reference.attrs.get("fitness_check", "")}
-    if table2 is None or printed == "":
-        return columns
-    fidelities = (
-        (
-            "search",
-            float(history.final_fitness),
-            True,
-            float(table2.attrs["search_fitness"]),
-            table2.attrs["search_fitness_check"],
-        ),
-        (
-            "reference",
-            float(reference.fitness),
-            columns["valid"] == "ok",
-            float(table2.fitness),
-            table2.attrs.get("fitness_check", ""),
-        ),
-    )
-    for fidelity, ours, ours_valid, own, own_check in fidelities:
-        goal = min(float(printed), own) if own_check == "ok" else float(printed)
+    fitness of the paper's own design re-simulated at that fidelity, where that design exists
+    and passes the search's checks; ours (``valid`` at reference fidelity, valid by
+    construction at search fidelity) meets it when it is valid and at or below it."""
+    printed = paper_number(printed_fitness(reference))
+    if not np.isfinite(printed):
+        return {}
+    ours = {"search": float(history.final_fitness), "reference": float(reference.fitness)}
+    own = {}
+    if table2 is not None:
+        own = {
+            "search": (float(table2.attrs["search_fitness"]), table2.attrs["search_fitness_check"]),
+            "reference": (float(table2.fitness), table2.attrs.get("fitness_check", "")),
+        }
+    columns = {}
+    for fidelity, ok in (("search", True), ("reference", valid)):
+        goal = printed
+        if fidelity in own:
+            value, check = own[fidelity]
+            columns |= {
+                f"Table 2 design ({fidelity})": value,
+                f"Table 2 design valid ({fidelity})": check,
+            }
+            goal = min(printed, value) if check == "ok" else printed
         columns |= {
-            f"Table 2 design ({fidelity})": own,
-            f"Table 2 design valid ({fidelity})": own_check,
             f"goal ({fidelity})": goal,
-            f"meets goal ({fidelity})": "yes" if ours_valid and ours <= goal else "no",
+            f"meets goal ({fidelity})": "yes" if ok and ours[fidelity] <= goal else "no",
         }
     return columns
 
@@ -150,9 +194,56 @@ def summary(
     rows = []
     for h, r in zip(histories, references, strict=True):
         name = r.attrs["target_name"]
+        row = summary_row(h, r, start[(name, rod_count(r))])
+        table2_design = own.get(name) if rod_count(r) == 10 else None
+        rows.append(row | goal_columns(h, r, table2_design, row["valid"] == "yes"))
+    return pd.DataFrame(rows)
+
+
+def _spread(values: pd.Series) -> str:
+    """One value, or best / median / worst of several (4 significant digits)."""
+    if len(values) == 1:
+        return f"{values.iloc[0]:.4g}"
+    return " / ".join(f"{v:.4g}" for v in (values.min(), values.median(), values.max()))
+
+
+def _count(flags: pd.Series) -> str:
+    """ "yes"/"no" for one run, "k of n" for several."""
+    if len(flags) == 1:
+        return str(flags.iloc[0])
+    return f"{int((flags == 'yes').sum())} of {len(flags)}"
+
+
+def design_summary(runs: pd.DataFrame) -> pd.DataFrame:
+    """One row per design (target, rods, optimizer) of the run summary :func:`summary`, in its
+    order: fitness at the reference resolution (best / median / worst over seeds), goal, meets
+    goal and valid (counts over seeds), why not (each distinct reason with its seeds), the
+    largest station distance / R_eq (worst seed), simulations and search time (median over
+    seeds)."""
+    rows = []
+    for (target, rods, optimizer), g in runs.groupby(["target", "rods", "optimizer"], sort=False):
+        goal = g["goal (reference)"].iloc[0] if "goal (reference)" in g else np.nan
+        why = [
+            f"{reason} (seed {', '.join(str(s) for s in sub.seed)})" if len(g) > 1 else reason
+            for reason, sub in g[g["why not"] != ""].groupby("why not", sort=False)
+        ]
         rows.append(
-            summary_row(h, r, start[(name, rod_count(r))])
-            | goal_columns(h, r, own.get(name) if rod_count(r) == 10 else None)
+            {
+                "target": target,
+                "rods": rods,
+                "optimizer": optimizer,
+                "seeds": len(g),
+                "fitness": _spread(g["fitness (eq. 22)"]),
+                "goal": goal,
+                "meets goal": _count(g["meets goal (reference)"])
+                if "meets goal (reference)" in g and np.isfinite(goal)
+                else "",
+                "valid": _count(g["valid"]),
+                "why not": "; ".join(why),
+                "max distance / R_eq [%]": g["max distance / R_eq [%]"].max(),
+                "simulations": int(g["simulations"].median()),
+                "time [s]": float(g["wall time [s]"].median()),
+            }
         )
     return pd.DataFrame(rows)
 
@@ -162,4 +253,12 @@ def write_table(table: pd.DataFrame, csv_path, markdown_path, index: bool = Fals
     table.to_csv(csv_path, index=index)
     Path(markdown_path).write_text(
         table.to_markdown(index=index, floatfmt=".4g") + "\n", encoding="utf-8"
+    )
+
+
+def write_summary(runs: pd.DataFrame, csv_path, markdown_path) -> None:
+    """Every run (``runs``, :func:`summary`) as CSV; the design summary as Markdown."""
+    runs.to_csv(csv_path, index=False)
+    Path(markdown_path).write_text(
+        design_summary(runs).to_markdown(index=False, floatfmt=".4g") + "\n", encoding="utf-8"
     )

@@ -157,6 +157,7 @@ def run_table(ds: xr.Dataset, target: str) -> pd.DataFrame:
             "max dist [mm]": 1e3 * t.max_distance.values,
             "RMS dist [mm]": 1e3 * t.rms_distance.values,
             "fitness err [%]": 1e2 * t.fitness_rel_error.values,
+            "station fitness err [%]": 1e2 * t.station_fitness_rel_error.values,
             "front": t.on_front.values.astype(bool),
             "chosen (target)": ds.run.values == chosen,
             "chosen (all)": ds.run.values == int(ds.chosen_run),

@@ -3,9 +3,10 @@ target and the cost study over rods, with CF units and long names.
 
 Errors of a run: the max and RMS node distance (m) to the reference (see
 :mod:`~gridshell.studies.accuracy.measure`) and the fitness error |fitness - fitness_ref| of
-eq. (22), absolute and relative to fitness_ref. The cost study fits power laws of time against
-free DOFs and against rods. Pareto fronts and choices are added by
-:func:`~gridshell.studies.accuracy.analysis.annotate`.
+eq. (22), absolute and relative to fitness_ref, for the paper's node mean and for the station
+mean (:mod:`gridshell.mechanics.stations`, the same stations at every resolution). The cost
+study fits power laws of time against free DOFs and against rods. Pareto fronts and choices
+are added by :func:`~gridshell.studies.accuracy.analysis.annotate`.
 """
 
 from __future__ import annotations
@@ -49,7 +50,9 @@ def study_dataset(
     target in plan order; ``load``: 1-minute load average at start and end."""
     names = list(per_target)
     shape = (len(names), len(plan))
-    num = {k: np.full(shape, np.nan) for k in ("wall", "cpu", "dmax", "drms", "fit", "strain")}
+    num = {
+        k: np.full(shape, np.nan) for k in ("wall", "cpu", "dmax", "drms", "fit", "sfit", "strain")
+    }
     ints = {
         k: np.zeros(shape, dtype=np.int64)
         for k in ("dofs", "free", "unknowns", "iterations", "steps")
@@ -66,7 +69,7 @@ def study_dataset(
             num["wall"][i, j], num["cpu"][i, j] = m.wall_time, m.cpu_time
             num["dmax"][i, j], num["drms"][i, j] = shape_errors(r, ref, data.group)
             if status[i, j] != FAILED:
-                num["fit"][i, j] = r.fit.fitness
+                num["fit"][i, j], num["sfit"][i, j] = r.fit.fitness, r.fit.station_fitness
             num["strain"][i, j] = r.max_strain
             ints["dofs"][i, j], ints["free"][i, j] = r.n_dofs, r.n_free
             ints["unknowns"][i, j] = unknowns(r)
@@ -76,6 +79,7 @@ def study_dataset(
         ref_rows.append(
             dict(
                 fitness=ref.fit.fitness,
+                station_fitness=ref.fit.station_fitness,
                 wall=data.reference.wall_time,
                 dofs=ref.n_dofs,
                 free=ref.n_free,
@@ -84,13 +88,16 @@ def study_dataset(
                 gc7=int(ref.gc7_ok),
                 units=fitness_units(paper_target(name).kind),
                 check_distance=shape_errors(check, ref, data.group)[0],
-                check_fitness=abs(check.fit.fitness - ref.fit.fitness) / ref.fit.fitness
-                if status_of(check) != FAILED
-                else np.nan,
+                check_fitness=_rel(check.fit.fitness, ref.fit.fitness, status_of(check)),
+                check_station_fitness=_rel(
+                    check.fit.station_fitness, ref.fit.station_fitness, status_of(check)
+                ),
             )
         )
     ref_fit = np.array([r["fitness"] for r in ref_rows])
     fit_err = np.abs(num["fit"] - ref_fit[:, None])
+    ref_sfit = np.array([r["station_fitness"] for r in ref_rows])
+    sfit_err = np.abs(num["sfit"] - ref_sfit[:, None])
     rankable = np.array(
         [r["strain"] <= study.strain_limit and r["stable"] and r["gc7"] for r in ref_rows],
         dtype=np.int8,
@@ -142,6 +149,24 @@ def study_dataset(
         "fitness_rel_error": cf_variable(
             tr, fit_err / ref_fit[:, None], "1", "|fitness - reference fitness| / reference fitness"
         ),
+        "station_fitness": cf_variable(
+            tr,
+            num["sfit"],
+            "mixed: per target, see fitness_units",
+            "fitness of eq. (22) on stations fixed in rest arc length (NaN: failed run)",
+        ),
+        "station_fitness_error": cf_variable(
+            tr,
+            sfit_err,
+            "mixed: per target, see fitness_units",
+            "|station fitness - reference station fitness| (NaN: failed run)",
+        ),
+        "station_fitness_rel_error": cf_variable(
+            tr,
+            sfit_err / ref_sfit[:, None],
+            "1",
+            "|station fitness - reference station fitness| / reference station fitness",
+        ),
         "max_strain": cf_variable(tr, num["strain"], "1", "largest absolute axial strain"),
         "gc7_ok": cf_variable(
             tr,
@@ -162,6 +187,12 @@ def study_dataset(
             ref_fit,
             "mixed: per target, see fitness_units",
             "fitness of eq. (22) of the reference",
+        ),
+        "reference_station_fitness": cf_variable(
+            "target",
+            ref_sfit,
+            "mixed: per target, see fitness_units",
+            "fitness of eq. (22) on stations of the reference",
         ),
         "fitness_units": cf_variable(
             "target",
@@ -194,6 +225,12 @@ def study_dataset(
             "1",
             "relative fitness difference between the reference and its check solve",
         ),
+        "reference_check_station_fitness_rel": cf_variable(
+            "target",
+            [r["check_station_fitness"] for r in ref_rows],
+            "1",
+            "relative station fitness difference between the reference and its check solve",
+        ),
         "rankable": cf_variable(
             "target",
             rankable,
@@ -209,6 +246,11 @@ def study_dataset(
     ds = ds.assign(_scaling_vars(study, scaling))
     ds.attrs = _attrs(study, total_wall_time, load)
     return annotate(ds)
+
+
+def _rel(value: float, reference: float, status: int) -> float:
+    """|value - reference| / reference, NaN for a failed run."""
+    return abs(value - reference) / reference if status != FAILED else np.nan
 
 
 def _run_coords(plan) -> dict:
