@@ -10,14 +10,20 @@ from gridshell.mechanics.section import Section
 from gridshell.simulation import SimulationSettings, simulate_network
 
 
+def elastica_parameter(ratio: float) -> float:
+    """m = k² of the first pinned-pinned mode with end distance D/L = ratio:
+    D/L = 2 E(m)/K(m) - 1 (complete elliptic integrals)."""
+    return brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1 - ratio, 1e-12, 1 - 1e-12)
+
+
 def elastica_height(ratio: float) -> float:
-    """Midpoint height h/L of the first pinned-pinned mode with end distance D/L = ratio:
-    D/L = 2 E(m)/K(m) - 1 and h/L = k/K(m), m = k² (complete elliptic integrals)."""
-    m = brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1 - ratio, 1e-12, 1 - 1e-12)
+    """Midpoint height h/L = k/K(m) of the first pinned-pinned mode."""
+    m = elastica_parameter(ratio)
     return np.sqrt(m) / ellipk(m)
 
 
-def buckled_height(ratio: float, n_edges: int, section: Section) -> float:
+def buckled_rod(ratio: float, n_edges: int, section: Section):
+    """The simulated pinned-pinned rod of length 1 m with end distance ``ratio``."""
     shift = (1 - ratio) / 2
     net = single_rod_network(
         [0, 0, 0], [1, 0, 0], n_edges, final_start=[shift, 0, 0], final_end=[1 - shift, 0, 0]
@@ -25,7 +31,11 @@ def buckled_height(ratio: float, n_edges: int, section: Section) -> float:
     # (no stability assertion: a pinned arch may swing about its end-to-end axis, a zero mode)
     result = simulate_network(net, SimulationSettings(section=section, force_rtol=1e-9))
     assert result.converged, result.reason
-    return result.positions[:, 2].max()
+    return result
+
+
+def buckled_height(ratio: float, n_edges: int, section: Section) -> float:
+    return buckled_rod(ratio, n_edges, section).positions[:, 2].max()
 
 
 @pytest.mark.parametrize("ratio", [0.8, 0.6])
@@ -43,3 +53,21 @@ def test_error_falls_with_refinement(ratio):
     assert errors[0] > errors[1] > errors[2]
     assert errors[2] < 5e-4
     assert errors[0] / errors[2] > 8  # second order: about 16
+
+
+@pytest.mark.parametrize("ratio", [0.8, 0.6])
+def test_peak_bending_stress_and_thrust_match_elastica(ratio):
+    """theta'' + w² sin(theta) = 0 with w = 2 K(m) / L: the largest curvature, at midspan, is
+    2 k w, so sigma_b = E r 4 k K / L; the thrust P = EI w², along the rod at midspan, gives
+    sigma_a = -P / A there."""
+    section = Section(radius=1e-3, bending_strength=1e7)
+    m = elastica_parameter(ratio)
+    w = 2 * ellipk(m)
+    stresses = buckled_rod(ratio, 40, section).stresses
+    bending = section.youngs_modulus * section.radius * 2 * np.sqrt(m) * w
+    assert stresses.bending.max() == pytest.approx(bending, rel=2e-3)
+    assert stresses.axial.min() == pytest.approx(-section.EI[0] * w**2 / section.area, rel=2e-3)
+    assert stresses.rod_min_bending_radius[0] == pytest.approx(1 / (2 * np.sqrt(m) * w), rel=2e-3)
+    assert stresses.max_utilisation == pytest.approx(
+        (bending + section.EI[0] * w**2 / section.area) / 1e7, rel=2e-3
+    )

@@ -1,2 +1,3 @@
 """The rod network and its elastic models: section, network, centreline and full DER models,
-spring joints, mirror symmetry; the per-element energy kernels live in :mod:`.energies`."""
+spring joints, mirror symmetry, rod presets and stresses; the per-element energy kernels live
+in :mod:`.energies`."""

@@ -29,6 +29,7 @@ from gridshell.mechanics.energies.stretching import stretch_batch
 from gridshell.mechanics.joints import SpringJoints
 from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.section import Section
+from gridshell.mechanics.stresses import curvature_binormals
 from gridshell.solvers.assembly import scatter_gradient
 from gridshell.solvers.dofmap import node_dofs
 
@@ -69,3 +70,12 @@ class CentrelineModel(NetworkModel):
         return self.add_springs(
             q, e_s + e_b, grad, [h_s, h_b] if want_hessian else None, want_hessian
         )
+
+    def curvatures(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Curvature (s, 2) in 1/m and twist rate (s,) in rad/m per stencil: |kappa_b| / lv
+        (the resultant; a round section has no preferred axis) and zero twist."""
+        net = self.network
+        kb = curvature_binormals(self.positions(q), net.stencils)
+        kappa = np.zeros((len(net.stencils), 2))
+        kappa[:, 0] = np.linalg.norm(kb, axis=1) / net.voronoi_lengths
+        return kappa, np.zeros(len(net.stencils))

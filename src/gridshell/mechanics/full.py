@@ -4,12 +4,13 @@ Reference frames live on the edges. Within a step they are carried from the last
 state to the current tangents by time-parallel transport, and the reference twist is updated
 incrementally from its committed value (no 2 pi jumps); :meth:`FullModel.commit` makes the
 current state the new base. Material curvatures use the averaged directors of eq. (7), so
-anisotropic sections (``Section.radius_2``) are supported.
+anisotropic sections (ellipses, rectangles) are supported; m1 starts normal to the flat grid,
+so kappa1 (stiffness ``Section.EI[0]``) is the out-of-plane bending.
 
-For an isotropic section the energy is unchanged when all twist angles of a rod rotate together
-(a rigid spin of its material frames), which leaves the Hessian singular; the twist angle of the
-first edge of each rod is then held at zero. The ends carry no moment, so this fixes nothing
-physical.
+For equal bending stiffnesses (a round or square section) the energy is unchanged when all
+twist angles of a rod rotate together (a rigid spin of its material frames), which leaves
+the Hessian singular; the twist angle of the first edge of each rod is then held at zero. The
+ends carry no moment, so this fixes nothing physical.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from gridshell.mechanics.base import NetworkModel
 from gridshell.mechanics.energies.frames import (
     edge_tangents,
     initial_frames,
+    material_frames,
     reference_twist,
     transport_frames,
 )
@@ -29,6 +31,7 @@ from gridshell.mechanics.energies.twisting import twist_batch
 from gridshell.mechanics.joints import SpringJoints
 from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.section import Section
+from gridshell.mechanics.stresses import curvature_binormals
 from gridshell.solvers.assembly import scatter_gradient
 from gridshell.solvers.dofmap import node_dofs
 
@@ -68,7 +71,7 @@ class FullModel(NetworkModel):
         first_edges = np.array(
             [np.flatnonzero(network.edge_rod == r)[0] for r in range(len(network.rods))]
         )
-        pinned = n_pos + first_edges if section.isotropic else []
+        pinned = n_pos + first_edges if self.EI1 == self.EI2 else []
         self.assembler = self.build_assembler(
             [self._stretch_dofs, self._stencil_dofs, self._stencil_dofs], extra_fixed=pinned
         )
@@ -127,6 +130,25 @@ class FullModel(NetworkModel):
         energy = sum(t[0] for t in terms)
         return self.add_springs(
             q, energy, grad, [t[2] for t in terms] if want_hessian else None, want_hessian
+        )
+
+    def curvatures(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Material curvatures (kappa1, kappa2) (s, 2) in 1/m and twist rates (s,) in rad/m:
+        the integrated values of the energies (eqs. 7, 11) over the rest Voronoi length."""
+        net = self.network
+        x, theta = self.positions(q), q[self.n_position_dofs :]
+        _, a1, a2, twist = self._frames(x)
+        m1, m2 = material_frames(a1, a2, theta)
+        kb = curvature_binormals(x, net.stencils)
+        i, j = net.stencil_edges[:, 0], net.stencil_edges[:, 1]
+        kappa = np.column_stack(
+            [
+                0.5 * np.einsum("ij,ij->i", m2[i] + m2[j], kb),
+                -0.5 * np.einsum("ij,ij->i", m1[i] + m1[j], kb),
+            ]
+        )
+        return kappa / net.voronoi_lengths[:, None], (theta[j] - theta[i] + twist) / (
+            net.voronoi_lengths
         )
 
     def commit(self, q: np.ndarray) -> None:

@@ -25,6 +25,7 @@ from gridshell.mechanics.centreline import CentrelineModel
 from gridshell.mechanics.joints import SpringJoints
 from gridshell.mechanics.network import RodNetwork, gridshell_network
 from gridshell.mechanics.section import Section
+from gridshell.mechanics.stresses import RodStresses, rod_stresses
 from gridshell.mechanics.subsymmetry import canonical_image, most_symmetric_descent, subgroups
 from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
 from gridshell.simulation.branch import apply_imperfection, branch_selection
@@ -78,6 +79,7 @@ class SimulationResult:
     joint_gap: float = 0.0  # largest distance between spring-joined nodes, m
     selection: str = ""  # what selected the buckling branch, in words
     coarse: SimulationResult | None = None  # the coarse solve a nested solve started from
+    stresses: RodStresses | None = None  # stresses and utilisation of the final state
 
     @property
     def max_strain(self) -> float:
@@ -92,9 +94,16 @@ def choose_model(model: str, section: Section) -> tuple[str, str]:
                 "auto: isotropic section, straight rods, moment-free joints "
                 "and ends -> zero equilibrium twist, centreline model exact"
             )
-        return "full", "auto: anisotropic section needs twist DOFs"
+        return "full", (
+            f"auto: {section.shape if section.shape == 'rectangle' else 'elliptic'} section: "
+            "bending stiffness and fibre stress depend on the direction, so the material frame "
+            "and twist DOFs are needed -> full model"
+        )
     if model == "centreline" and not section.isotropic:
-        raise ValueError("model 'centreline' needs an isotropic section; use 'full' or 'auto'")
+        raise ValueError(
+            f"model 'centreline' needs an isotropic (round) section, got a {section.shape}; "
+            "use 'full' or 'auto'"
+        )
     return model, f"requested: {model}"
 
 
@@ -240,6 +249,7 @@ def simulate_network(
     positions = model.positions(q).copy()
     gc7_ok, z_min = check_gc7(positions)
     fit = shape_fit(positions, target, network) if target is not None else None
+    strain = model.axial_strain(q)
     return SimulationResult(
         network=network,
         model=name,
@@ -250,7 +260,7 @@ def simulate_network(
         residual=outcome.residual,
         reason=outcome.reason,
         steps=outcome.steps,
-        strain=model.axial_strain(q),
+        strain=strain,
         energies=_energies(model, joints, q),
         stability=stability,
         gc7_ok=gc7_ok,
@@ -266,6 +276,7 @@ def simulate_network(
         joint_gap=float(joints.gaps(q).max(initial=0.0)) if joints is not None else 0.0,
         selection=selection,
         coarse=coarse,
+        stresses=rod_stresses(network, settings.section, strain, *model.curvatures(q)),
     )
 
 

@@ -1,0 +1,134 @@
+"""Stresses and utilisation of the rods of an equilibrium (linear elastic, SI units).
+
+At each interior node (a bending stencil) the models give the material curvatures kappa1,
+kappa2 (1/m: the integrated DER curvatures over the rest Voronoi length, so M = EI kappa) and
+the twist rate (rad/m). From them, for the section's extreme fibres (c1, c2 along m1, m2):
+
+- axial stress sigma_a = E eps per edge;
+- bending stress at the extreme fibre, exact for a linear stress field over the section:
+  round sections (circle, tube) E |kappa| r with the resultant |kappa|; a rectangle
+  |M1| / W1 + |M2| / W2 = E (|kappa1| c1 + |kappa2| c2) (a corner); an ellipse
+  E sqrt((kappa1 c1)² + (kappa2 c2)²);
+- torsional shear tau = GJ twist / W_t (:attr:`Section.torsion_modulus`; zero in the
+  centreline model, whose equilibrium twist is zero).
+
+An edge takes the larger of the values at its two end nodes (a rod's end nodes carry no
+moment). Utilisation (design strengths of the section), after EN 1995-1-1 section 6:
+
+    u = max(|sigma_a| / f_a + sigma_b / f_m,  tau / f_v)
+
+the linear interaction of axial force and bending (eq. 6.17; for compression eq. 6.19 squares
+the axial term, which the linear form bounds from above) and the torsion check
+tau <= k_shape f_v (eq. 6.14) with k_shape = 1 (conservative). Without a shear strength the
+shear check is skipped; without a bending strength no utilisation is computed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gridshell.mechanics.energies.frames import HAIRPIN_FLOOR
+from gridshell.mechanics.network import RodNetwork
+from gridshell.mechanics.section import Section
+
+
+def curvature_binormals(x: np.ndarray, stencils: np.ndarray) -> np.ndarray:
+    """kappa_b = 2 (e0 x e1) / (|e0||e1| + e0.e1) of every stencil (s, 3), dimensionless."""
+    e0 = x[stencils[:, 1]] - x[stencils[:, 0]]
+    e1 = x[stencils[:, 2]] - x[stencils[:, 1]]
+    l0l1 = np.linalg.norm(e0, axis=1) * np.linalg.norm(e1, axis=1)
+    denominator = np.maximum(l0l1 + np.einsum("ij,ij->i", e0, e1), HAIRPIN_FLOOR * l0l1)
+    return 2.0 * np.cross(e0, e1) / denominator[:, None]
+
+
+@dataclass(frozen=True)
+class RodStresses:
+    """Stresses (Pa) per edge, curvature (1/m), and the utilisation (1) where the section has
+    design strengths (else None); per rod the largest utilisation, the global index of the
+    edge where it occurs, and the smallest bending radius (m, inf for a straight rod)."""
+
+    axial: np.ndarray
+    bending: np.ndarray
+    shear: np.ndarray
+    curvature: np.ndarray
+    utilisation: np.ndarray | None
+    rod_max_utilisation: np.ndarray | None
+    rod_max_utilisation_edge: np.ndarray | None
+    rod_min_bending_radius: np.ndarray
+
+    @property
+    def max_utilisation(self) -> float | None:
+        return None if self.utilisation is None else float(self.utilisation.max(initial=0.0))
+
+    def worst(self) -> str:
+        """Where the largest utilisation occurs and what makes it up, in words."""
+        if self.utilisation is None:
+            return "no design strength"
+        k = int(np.argmax(self.utilisation))
+        return (
+            f"utilisation {self.utilisation[k]:.3g} at edge {k}: axial "
+            f"{self.axial[k] / 1e6:.3g} MPa, bending {self.bending[k] / 1e6:.3g} MPa, "
+            f"shear {self.shear[k] / 1e6:.3g} MPa"
+        )
+
+
+def _bending_stress(section: Section, kappa: np.ndarray) -> np.ndarray:
+    """Extreme-fibre bending stress (Pa) of material curvatures kappa (s, 2) in 1/m."""
+    e = section.youngs_modulus
+    c1, c2 = section.fibre_distances
+    if section.isotropic:
+        return e * c1 * np.hypot(kappa[:, 0], kappa[:, 1])
+    if section.shape == "rectangle":
+        return e * (np.abs(kappa[:, 0]) * c1 + np.abs(kappa[:, 1]) * c2)
+    return e * np.hypot(kappa[:, 0] * c1, kappa[:, 1] * c2)
+
+
+def _per_edge(network: RodNetwork, values: np.ndarray) -> np.ndarray:
+    """Per-edge maximum of per-stencil values over the edge's end nodes."""
+    out = np.zeros(network.n_edges)
+    for side in (0, 1):
+        np.maximum.at(out, network.stencil_edges[:, side], values)
+    return out
+
+
+def utilisation(
+    section: Section, axial: np.ndarray, bending: np.ndarray, shear: np.ndarray
+) -> np.ndarray | None:
+    """Utilisation (1) of the module docstring's rule; None without design strengths."""
+    if not section.has_strength:
+        return None
+    f_a = section.axial_strength or section.bending_strength
+    normal = np.abs(axial) / f_a + bending / section.bending_strength
+    if section.shear_strength is None:
+        return normal
+    return np.maximum(normal, shear / section.shear_strength)
+
+
+def rod_stresses(
+    network: RodNetwork,
+    section: Section,
+    strain: np.ndarray,
+    kappa: np.ndarray,
+    twist_rate: np.ndarray,
+) -> RodStresses:
+    """Stresses and utilisation of every edge and rod.
+
+    strain: (m,) axial strain per edge; kappa: (s, 2) material curvatures (1/m) and
+    twist_rate: (s,) rad/m per stencil (``model.curvatures(q)``)."""
+    axial = section.youngs_modulus * np.asarray(strain, dtype=float)
+    bending = _per_edge(network, _bending_stress(section, kappa))
+    shear = _per_edge(network, section.GJ * np.abs(twist_rate) / section.torsion_modulus)
+    curvature = _per_edge(network, np.hypot(kappa[:, 0], kappa[:, 1]))
+    u = utilisation(section, axial, bending, shear)
+    n_rods = len(network.rods)
+    rod_edges = [np.flatnonzero(network.edge_rod == r) for r in range(n_rods)]
+    with np.errstate(divide="ignore"):
+        min_radius = np.array([1.0 / curvature[e].max(initial=0.0) for e in rod_edges])
+    if u is None:
+        rod_u = rod_edge = None
+    else:
+        rod_edge = np.array([e[np.argmax(u[e])] for e in rod_edges], dtype=np.int64)
+        rod_u = u[rod_edge]
+    return RodStresses(axial, bending, shear, curvature, u, rod_u, rod_edge, min_radius)
