@@ -1,6 +1,16 @@
-"""Forward simulation of a design: its settings, the solve with its diagnostics, the search for
-other equilibria and the comparison of two buckled shapes."""
+"""Forward simulation of a design: its settings, the solve with its diagnostics, the exact
+sensitivities of its equilibrium to the genes, the search for other equilibria and the
+comparison of two buckled shapes."""
 
+from gridshell.design.layout_derivatives import TopologyChangeError
+from gridshell.simulation.sensitivity import (
+    STRAIN_KS_RHO,
+    EquilibriumSensitivity,
+    OutputGradients,
+    equilibrium_sensitivity,
+    output_gradients,
+    strain_ks,
+)
 from gridshell.simulation.settings import (
     JOINTS,
     MODELS,
@@ -24,13 +34,20 @@ __all__ = [
     "LOOP_DISTANCE_REL",
     "MODELS",
     "SOLVERS",
+    "STRAIN_KS_RHO",
     "SYMMETRY",
+    "EquilibriumSensitivity",
     "FitnessMeasure",
     "Imperfection",
+    "OutputGradients",
     "ShapeFit",
     "SimulationResult",
     "SimulationSettings",
+    "TopologyChangeError",
     "check_fitness_measure",
+    "equilibrium_sensitivity",
+    "output_gradients",
     "simulate",
     "simulate_network",
+    "strain_ks",
 ]
