@@ -45,32 +45,40 @@ def cmd_view(args) -> int:
     return 0
 
 
+def _result_command(subparsers, name: str, func, summary: str, description: str):
+    """A subcommand that reads one result dataset (positional ``result``)."""
+    p = subparsers.add_parser(name, help=summary, description=description)
+    p.add_argument("result", help="result dataset (netCDF)")
+    p.set_defaults(func=func)
+    return p
+
+
 def add_build(subparsers) -> None:
     """Register ``cutlist``, ``export`` and ``view``."""
-    p = subparsers.add_parser(
+    p = _result_command(
+        subparsers,
         "cutlist",
-        help="cut list of a design (rods, crossing stations, ends)",
-        description="Cut list of a simulated design: per rod its flat length, crossing "
-        "stations from its start end, its ends in the footprint and on the boundary, section "
-        "and material; per crossing its rods, stations and deployed position. Refused for a "
-        "result that did not converge.",
+        cmd_cutlist,
+        "cut list of a design (rods, crossing stations, ends)",
+        "Cut list of a simulated design: per rod its flat length, crossing stations from its "
+        "start end, its ends in the footprint and on the boundary, section and material; per "
+        "crossing its rods, stations and deployed position. Refused for a result that did "
+        "not converge.",
     )
-    p.add_argument("result", help="result dataset (netCDF)")
     p.add_argument(
         "--out",
         metavar="DIR",
         help="folder for cutlist_rods.csv, cutlist_crossings.csv and cutlist.md "
         "(default: print the Markdown)",
     )
-    p.set_defaults(func=cmd_cutlist)
-
-    p = subparsers.add_parser(
+    p = _result_command(
+        subparsers,
         "export",
-        help="export a design to Rhino, OBJ, JSON or ParaView",
-        description="Export a simulated design (docs/build.md describes the formats). "
-        "Refused, writing nothing, for a result that did not converge.",
+        cmd_export,
+        "export a design to Rhino, OBJ, JSON or ParaView",
+        "Export a simulated design (docs/build.md describes the formats). Refused, writing "
+        "nothing, for a result that did not converge.",
     )
-    p.add_argument("result", help="result dataset (netCDF)")
     p.add_argument("--to", required=True, choices=FORMATS, help="file format")
     p.add_argument(
         "--out",
@@ -78,15 +86,13 @@ def add_build(subparsers) -> None:
         help="output file (default: RESULT with the format's suffix); vtu also writes "
         "FILE.pvd and FILE_snapshots/ beside it",
     )
-    p.set_defaults(func=cmd_export)
-
-    p = subparsers.add_parser(
+    p = _result_command(
+        subparsers,
         "view",
-        help="interactive 3D viewer (one self-contained HTML file)",
-        description="Write a self-contained HTML page: the deployed shell coloured by "
-        "utilisation (or distance to the target) over the target, the flat footprint, and a "
-        "slider through the buckling snapshots.",
+        cmd_view,
+        "interactive 3D viewer (one self-contained HTML file)",
+        "Write a self-contained HTML page: the deployed shell coloured by utilisation (or "
+        "distance to the target) over the target, the flat footprint, and a slider through "
+        "the buckling snapshots.",
     )
-    p.add_argument("result", help="result dataset (netCDF)")
     p.add_argument("--out", metavar="FILE", help="HTML file (default: RESULT.html)")
-    p.set_defaults(func=cmd_view)
