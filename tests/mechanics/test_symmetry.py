@@ -44,3 +44,74 @@ def test_reduced_solve_equals_full_solve(name):
     assert reduced.symmetry.startswith("8-fold") and full.symmetry == "none"
     assert np.abs(full.positions - reduced.positions).max() <= 1e-9
     assert reduced.stability.stable == full.stability.stable
+
+
+def _reference_group(network, tol=1e-9):
+    """The mirror group by the plain definition: nearest nodes by a KD-tree, elements and
+    prescribed ends compared as sets."""
+    from scipy.spatial import cKDTree
+
+    from gridshell.mechanics.symmetry import CANDIDATES
+
+    rest = network.rest_positions
+    tol = tol * max(1.0, np.abs(rest).max())
+
+    def elements(rows):
+        return sorted((min(r[0], r[-1]), max(r[0], r[-1]), *r[1:-1]) for r in rows.tolist())
+
+    fixed = {n: i for i, n in enumerate(network.fixed_nodes.tolist())}
+    group = []
+    for g in CANDIDATES:
+        dist, perm = cKDTree(rest).query(rest @ g.T)
+        if dist.max() > tol:
+            continue
+        if any(elements(perm[r]) != elements(r) for r in (network.edges, network.stencils)):
+            continue
+        images = [fixed.get(n, -1) for n in perm[network.fixed_nodes].tolist()]
+        if min(images) < 0:
+            continue
+        if np.abs(network.fixed_final @ g.T - network.fixed_final[images]).max() <= tol:
+            group.append((g, perm))
+    return group
+
+
+def _networks():
+    from gridshell.design.design import Design
+    from gridshell.design.initial_guess import initial_genes
+    from gridshell.mechanics.network import single_rod_network
+    from gridshell.surfaces import paper_target
+
+    yield "single rod", single_rod_network([-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 7)
+    for name in ("hemisphere", "semi-ellipsoid", "paraboloid"):
+        for k in (1, 3, 4):
+            yield f"{name} 10 rods k={k}", gridshell_network(paper_design(name).layout, k)
+    for name in ("gaussian", "semi-ellipsoid"):
+        target = paper_target(name)
+        layout = Design(target, 13, initial_genes(target, 13)).layout
+        for k in (2, 5):
+            yield f"{name} 26 rods k={k}", gridshell_network(layout, k)
+        yield f"{name} 26 rods springs", gridshell_network(layout, 3, joint="spring")
+    moved = gridshell_network(paper_design("gaussian").layout, 3)
+    moved.fixed_final[2] += [1e-3, 0.0, 0.0]
+    yield "gaussian, one end moved", moved
+    bent = gridshell_network(paper_design("hemisphere").layout, 2)
+    bent.rest_positions[bent.free_nodes[0]] += [1e-4, 0.0, 0.0]
+    yield "hemisphere, one node moved", bent
+
+
+@pytest.mark.parametrize("label, network", list(_networks()))
+def test_group_equals_reference(label, network):
+    """The class-matching group is the one the plain definition gives, node for node (incl.
+    networks with coincident spring-joined nodes and broken symmetries)."""
+    found, expected = symmetry_group(network), _reference_group(network)
+    assert [g.tolist() for g, _ in found] == [g.tolist() for g, _ in expected], label
+    for (_, perm), (_, want) in zip(found, expected, strict=True):
+        assert np.array_equal(perm, want), label
+
+
+def test_group_found_once_per_network():
+    network = gridshell_network(paper_design("hemisphere").layout, 2)
+    first, second = symmetry_group(network), symmetry_group(network)
+    assert all(a[1] is b[1] for a, b in zip(first, second, strict=True))
+    assert not first[1][1].flags.writeable
+    assert len(symmetry_group(network, tol=1e-12)) == len(first)  # another tol: found anew

@@ -20,8 +20,9 @@ boundary); all other positions are free. Lengths in metres.
 
 from __future__ import annotations
 
-import itertools
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -67,6 +68,15 @@ class RodNetwork:
     @property
     def n_nodes(self) -> int:
         return len(self.rest_positions)
+
+    def derived(self, key, compute: Callable[[RodNetwork], Any]):
+        """``compute(self)``, evaluated on the first call with ``key`` and kept with the network
+        (which does not change after it is built): for what several stages of a solve derive
+        from the same network, e.g. its mirror symmetry group."""
+        cache = self.__dict__.setdefault("_derived", {})  # not a field: eq, repr, replace ignore it
+        if key not in cache:
+            cache[key] = compute(self)
+        return cache[key]
 
     @property
     def n_edges(self) -> int:
@@ -142,30 +152,20 @@ def network_from_polylines(
     )
     if ends.shape != (len(rods), 2, 3):
         raise ValueError(f"rod_rest_ends has shape {ends.shape}, expected ({len(rods)}, 2, 3)")
-    edges, edge_rod, stencils, stencil_edges, stencil_rod = [], [], [], [], []
-    for r, nodes in enumerate(rods):
-        first = len(edges)
-        edges.extend(itertools.pairwise(nodes))
-        edge_rod.extend([r] * (len(nodes) - 1))
-        for k in range(1, len(nodes) - 1):
-            stencils.append((nodes[k - 1], nodes[k], nodes[k + 1]))
-            stencil_edges.append((first + k - 1, first + k))
-            stencil_rod.append(r)
-    edges = np.array(edges, dtype=np.int64).reshape(-1, 2)
+    edges, edge_rod, stencils, stencil_edges, stencil_rod = _elements(rods)
     rest = np.linalg.norm(positions[edges[:, 1]] - positions[edges[:, 0]], axis=1)
     if np.any(rest <= 0):
         raise ValueError("rod network has an edge of zero rest length")
-    stencil_edges = np.array(stencil_edges, dtype=np.int64).reshape(-1, 2)
     voronoi = 0.5 * (rest[stencil_edges[:, 0]] + rest[stencil_edges[:, 1]])
     return RodNetwork(
         rest_positions=positions,
         rods=tuple(rods),
         edges=edges,
-        edge_rod=np.array(edge_rod, dtype=np.int64),
+        edge_rod=edge_rod,
         rest_lengths=rest,
-        stencils=np.array(stencils, dtype=np.int64).reshape(-1, 3),
+        stencils=stencils,
         stencil_edges=stencil_edges,
-        stencil_rod=np.array(stencil_rod, dtype=np.int64),
+        stencil_rod=stencil_rod,
         voronoi_lengths=voronoi,
         fixed_nodes=fixed_nodes,
         fixed_start=positions[fixed_nodes].copy(),
@@ -175,6 +175,31 @@ def network_from_polylines(
         merged_ends=tuple(merged_ends),
         spring_pairs=pairs,
         rod_rest_ends=ends,
+    )
+
+
+def _elements(rods: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+    """Edges (m, 2) along each rod in order, their rods (m,), bending stencils (s, 3), the
+    stencils' two edges (s, 2) and their rods (s,), all int64."""
+    n_edges = np.array([max(len(r) - 1, 0) for r in rods], dtype=np.int64)
+    n_stencils = np.maximum(n_edges - 1, 0)
+    first = np.concatenate([[0], np.cumsum(n_edges)[:-1]]).astype(np.int64)  # first edge of rods
+
+    def rows(parts: list[np.ndarray], width: int) -> np.ndarray:
+        return np.concatenate([*parts, np.zeros((0, width), dtype=np.int64)]).astype(np.int64)
+
+    edges = rows([np.stack([r[:-1], r[1:]], axis=1) for r in rods if len(r) > 1], 2)
+    stencils = rows([np.stack([r[:-2], r[1:-1], r[2:]], axis=1) for r in rods if len(r) > 2], 3)
+    along = np.arange(n_stencils.sum()) - np.repeat(np.cumsum(n_stencils) - n_stencils, n_stencils)
+    before = np.repeat(first, n_stencils) + along  # the edge before each stencil's node
+    stencil_edges = np.stack([before, before + 1], axis=1)
+    rod_ids = np.arange(len(rods), dtype=np.int64)
+    return (
+        edges,
+        np.repeat(rod_ids, n_edges),
+        stencils,
+        stencil_edges,
+        np.repeat(rod_ids, n_stencils),
     )
 
 
@@ -222,15 +247,10 @@ def gridshell_network(
         raise ValueError(f"min_end_fraction must lie in [0, 1), got {min_end_fraction!r}")
     nodes_per_cell = int(nodes_per_cell)
     _check_layout(layout)
-    points: list[np.ndarray] = []
-
-    def new_node(xy) -> int:
-        points.append(np.array([xy[0], xy[1], 0.0]))
-        return len(points) - 1
-
-    crossing_node = [new_node(p) for p in layout.crossing_points]
+    nodes = _FlatNodes()
+    crossing_node = nodes.add(layout.crossing_points).tolist()
     partner = (
-        [new_node(p) for p in layout.crossing_points] if joint == "spring" else crossing_node
+        nodes.add(layout.crossing_points).tolist() if joint == "spring" else crossing_node
     )  # the y-rod's node at each crossing
     rod_crossings: dict[int, list[tuple[float, int]]] = {r: [] for r in range(len(layout.rods))}
     for c, (ia, ib) in enumerate(layout.crossings):
@@ -253,19 +273,15 @@ def gridshell_network(
                     "its crossing: merged into it"
                 )
             else:
-                end_node = new_node(rod.footprint_ends[side])
+                end_node = int(nodes.add(np.reshape(rod.footprint_ends[side], (1, 2)))[0])
                 stations.insert(0 if side == 0 else len(stations), (along, end_node))
             fixed.append(end_node)
             finals.append([*rod.final_ends[side], 0.0])
-        nodes = [stations[0][1]]
-        for (s0, _), (s1, n1) in itertools.pairwise(stations):
-            nodes.extend(_interior_nodes(rod, s0, s1, edge, new_node))
-            nodes.append(n1)
-        rods.append(np.array(nodes, dtype=np.int64))
+        rods.append(_rod_nodes(rod, stations, edge, nodes))
     pairs = np.array([crossing_node, partner], dtype=np.int64).T if joint == "spring" else None
     crossings = crossing_node + partner if joint == "spring" else crossing_node
     return network_from_polylines(
-        np.array(points),
+        nodes.positions(),
         rods,
         np.array(fixed),
         np.array(finals),
@@ -277,14 +293,44 @@ def gridshell_network(
     )
 
 
-def _interior_nodes(rod, s0: float, s1: float, edge: float, new_node) -> list[int]:
-    """New nodes strictly between stations s0 < s1 along ``rod``, about ``edge`` apart."""
-    count = max(1, int(np.ceil((s1 - s0) / edge - 1e-9)))
-    out = []
-    for s in np.linspace(s0, s1, count + 1)[1:-1]:
-        xy = np.empty(2)
-        xy[rod.axis], xy[1 - rod.axis] = s, rod.offset
-        out.append(new_node(xy))
+class _FlatNodes:
+    """Node positions in the flat state (z = 0, m), numbered in the order they are added."""
+
+    def __init__(self):
+        self._blocks: list[np.ndarray] = []
+        self._count = 0
+
+    def add(self, xy) -> np.ndarray:
+        """Add nodes at ``xy`` (k, 2) in m; returns their indices (k,)."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        block = np.zeros((len(xy), 3))
+        block[:, :2] = xy
+        self._blocks.append(block)
+        self._count += len(xy)
+        return np.arange(self._count - len(xy), self._count)
+
+    def positions(self) -> np.ndarray:
+        """(N, 3) positions of all nodes added, m."""
+        return np.concatenate([*self._blocks, np.zeros((0, 3))])
+
+
+def _rod_nodes(rod, stations: list[tuple[float, int]], edge: float, nodes: _FlatNodes):
+    """The nodes of ``rod`` in order: its ``stations`` (coordinate along the rod, node) and new
+    nodes between each two, equally spaced at about ``edge`` (m) apart."""
+    along = np.array([s for s, _ in stations], dtype=float)
+    s0, s1 = along[:-1], along[1:]
+    count = np.maximum(1, np.ceil((s1 - s0) / edge - 1e-9)).astype(np.int64)  # edges per gap
+    inner = count - 1
+    gap = np.repeat(np.arange(len(s0)), inner)
+    step = np.arange(1, len(gap) + 1) - np.repeat(np.cumsum(inner) - inner, inner)
+    xy = np.empty((len(gap), 2))
+    xy[:, rod.axis] = step * ((s1 - s0) / count)[gap] + s0[gap]  # as np.linspace(s0, s1, ...)
+    xy[:, 1 - rod.axis] = rod.offset
+    out = np.empty(len(stations) + len(gap), dtype=np.int64)
+    at_station = np.zeros(len(out), dtype=bool)
+    at_station[np.arange(len(stations)) + np.concatenate([[0], np.cumsum(inner)])] = True
+    out[at_station] = [n for _, n in stations]
+    out[~at_station] = nodes.add(xy)
     return out
 
 

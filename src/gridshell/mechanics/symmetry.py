@@ -13,6 +13,8 @@ model.
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -28,11 +30,51 @@ CANDIDATES = [
 ]
 
 
-def _node_permutation(network: RodNetwork, g: np.ndarray, tol: float) -> np.ndarray | None:
-    """perm[n] = node at g (rest position of n), or None if g does not map nodes to nodes."""
-    rest = network.rest_positions
-    dist, perm = cKDTree(rest).query(rest @ g.T)
-    return perm if dist.max() <= tol else None
+def _value_classes(values: np.ndarray, tol: float) -> np.ndarray:
+    """Class of each value: sorted values chained by gaps <= ``tol`` share one, so any two
+    values within ``tol`` of each other are in the same class."""
+    order = np.argsort(values, kind="stable")
+    classes = np.empty(len(values), dtype=np.int64)
+    classes[order] = np.concatenate([[0], np.cumsum(np.diff(values[order]) > tol)])
+    return classes
+
+
+def _node_permutations(rest: np.ndarray, mirrors: list[np.ndarray], tol: float) -> list:
+    """perm[n] = node within ``tol`` of g (rest position of n), or None where g does not map
+    nodes to nodes, for every signed permutation matrix g in ``mirrors``.
+
+    A mirror image's coordinates are (exactly) node coordinates or their negatives, so nodes
+    are matched by the classes (:func:`_value_classes`) of their signed coordinates: a node
+    within ``tol`` of an image has its classes. Where two nodes share their classes (coincident
+    or nearly coincident nodes) a KD-tree finds the nearest node instead.
+    """
+    n = len(rest)
+    classes = _value_classes(np.concatenate([rest.T, -rest.T]).ravel(), tol).reshape(6, n)
+    count = int(classes.max(initial=0)) + 1
+
+    def keys(rows: np.ndarray) -> np.ndarray:  # classes of three signed coordinates, one int
+        return (classes[rows[0]] * count + classes[rows[1]]) * count + classes[rows[2]]
+
+    own = keys(np.arange(3))
+    order = np.argsort(own, kind="stable")
+    sorted_keys = own[order]
+    if count**3 >= np.iinfo(np.int64).max or np.any(sorted_keys[1:] == sorted_keys[:-1]):
+        tree = cKDTree(rest)
+        found = [tree.query(rest @ g.T) for g in mirrors]
+        return [perm if dist.max() <= tol else None for dist, perm in found]
+    out = []
+    for g in mirrors:
+        source = np.argmax(np.abs(g), axis=1)  # image coordinate a is g[a, source[a]] * x[source]
+        image = keys(source + 3 * (g[np.arange(3), source] < 0))
+        slot = np.minimum(np.searchsorted(sorted_keys, image), n - 1)
+        perm = order[slot]
+        matched = np.array_equal(sorted_keys[slot], image)
+        out.append(
+            perm
+            if matched and np.linalg.norm(rest[perm] - rest @ g.T, axis=1).max(initial=0) <= tol
+            else None
+        )
+    return out
 
 
 def _element_keys(rows: np.ndarray, n_nodes: int) -> np.ndarray:
@@ -43,10 +85,14 @@ def _element_keys(rows: np.ndarray, n_nodes: int) -> np.ndarray:
     return np.sort((lo * n_nodes + hi) * n_nodes + mid)
 
 
-def _is_symmetry(network: RodNetwork, g: np.ndarray, perm: np.ndarray, tol: float) -> bool:
+def _is_symmetry(
+    network: RodNetwork, g: np.ndarray, perm: np.ndarray, keys: list[np.ndarray], tol: float
+) -> bool:
+    """Does g (with its node permutation) map the elements onto themselves (``keys``: theirs,
+    :func:`_element_keys`) and the prescribed ends' final positions onto each other?"""
     n = network.n_nodes
-    for rows in (network.edges, network.stencils):
-        if len(rows) and not np.array_equal(_element_keys(perm[rows], n), _element_keys(rows, n)):
+    for rows, own in zip((network.edges, network.stencils), keys, strict=True):
+        if len(rows) and not np.array_equal(_element_keys(perm[rows], n), own):
             return False
     slot = np.full(n, -1, dtype=np.int64)
     slot[network.fixed_nodes] = np.arange(len(network.fixed_nodes))
@@ -58,14 +104,29 @@ def _is_symmetry(network: RodNetwork, g: np.ndarray, perm: np.ndarray, tol: floa
 
 def symmetry_group(network: RodNetwork, tol: float = 1e-9) -> list[tuple[np.ndarray, np.ndarray]]:
     """The mirrors (3x3 matrices with their node permutations) that leave the network, its
-    prescribed end positions and its elements unchanged; the identity comes first."""
+    prescribed end positions and its elements unchanged; the identity comes first.
+
+    Found once per network and ``tol`` (the stages of a solve ask for it repeatedly); the
+    permutations are read-only."""
+    return list(network.derived(("symmetry_group", tol), partial(_find_group, tol=tol)))
+
+
+def _find_group(network: RodNetwork, tol: float) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    """The candidate mirrors that map nodes onto nodes, elements onto elements and prescribed
+    ends onto prescribed ends, ``tol`` relative to the network's size (at least 1 m)."""
     scale = max(1.0, np.abs(network.rest_positions).max())
+    n = network.n_nodes
+    keys = [_element_keys(rows, n) for rows in (network.edges, network.stencils)]
     group = []
-    for g in CANDIDATES:
-        perm = _node_permutation(network, g, tol * scale)
-        if perm is not None and _is_symmetry(network, g, perm, tol * scale):
+    for g, perm in zip(
+        CANDIDATES,
+        _node_permutations(network.rest_positions, CANDIDATES, tol * scale),
+        strict=True,
+    ):
+        if perm is not None and _is_symmetry(network, g, perm, keys, tol * scale):
+            perm.setflags(write=False)
             group.append((g, perm))
-    return group
+    return tuple(group)
 
 
 def _fixed_space(stabiliser: np.ndarray) -> np.ndarray:
