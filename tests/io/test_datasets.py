@@ -11,6 +11,7 @@ import xarray as xr
 
 from gridshell.design.design import paper_design
 from gridshell.io import read_dataset, simulation_dataset, to_json, write_dataset
+from gridshell.mechanics.presets import PRESETS
 from gridshell.reporting.summary import result_summary
 from gridshell.simulation import SimulationSettings, simulate
 from gridshell.solvers.stability import StabilityCertificate
@@ -190,3 +191,21 @@ def test_dataset_records_what_selected_the_branch(ds, run):
     assert ds.attrs["selection"] == result.selection
     assert ds.attrs["selection"].startswith("upward bias gravity 9.81 m/s^2")
     assert f"branch selected by: {result.selection}" in result_summary(ds)
+
+
+def test_stresses_and_utilisation_are_stored_where_the_section_has_strengths(ds, run):
+    """The default Section has no design strength: stresses only; the paper-rod preset adds
+    utilisation per edge and rod, and the section as JSON."""
+    result, design = run
+    assert "edge_utilisation" not in ds and "max_utilisation" not in ds
+    np.testing.assert_array_equal(ds.edge_bending_stress.values, result.stresses.bending)
+    assert ds.edge_axial_stress.attrs["units"] == "Pa"
+    settings = dataclasses.replace(SETTINGS, section=PRESETS["paper-rod"].section)
+    rated = simulation_dataset(simulate(design, settings), design, settings)
+    u = rated.edge_utilisation.values
+    assert float(rated.max_utilisation) == u.max()
+    edges = rated.rod_max_utilisation_edge.values
+    np.testing.assert_array_equal(rated.edge_rod.values[edges], np.arange(rated.sizes["rod"]))
+    np.testing.assert_array_equal(rated.rod_max_utilisation.values, u[edges])
+    assert json.loads(rated.attrs["section"])["bending_strength"] == 1e7
+    assert (rated.rod_min_bending_radius.values > 0).all()

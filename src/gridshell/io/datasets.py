@@ -146,6 +146,51 @@ def _mechanics(result) -> dict:
     return out
 
 
+def _stresses(stresses) -> dict:
+    """Stresses per edge, utilisation per edge and rod (where the section has design
+    strengths), smallest bending radius per rod (:mod:`gridshell.mechanics.stresses`)."""
+    if stresses is None:
+        return {}
+    out = {
+        "edge_axial_stress": cf_variable(
+            "edge", stresses.axial, "Pa", "axial stress E * strain (tension positive)"
+        ),
+        "edge_bending_stress": cf_variable(
+            "edge",
+            stresses.bending,
+            "Pa",
+            "largest extreme-fibre bending stress at the edge's ends",
+        ),
+        "edge_shear_stress": cf_variable(
+            "edge", stresses.shear, "Pa", "largest torsional shear stress at the edge's ends"
+        ),
+        "rod_min_bending_radius": cf_variable(
+            "rod",
+            stresses.rod_min_bending_radius,
+            "m",
+            "smallest bending radius of the rod (inf: straight)",
+        ),
+    }
+    if stresses.utilisation is None:
+        return out
+    rule = "max(|axial| / f_a + bending / f_m, shear / f_v) (EN 1995-1-1 6.17, 6.14)"
+    return out | {
+        "edge_utilisation": cf_variable("edge", stresses.utilisation, "1", f"utilisation {rule}"),
+        "rod_max_utilisation": cf_variable(
+            "rod", stresses.rod_max_utilisation, "1", "largest utilisation along the rod"
+        ),
+        "rod_max_utilisation_edge": cf_variable(
+            "rod",
+            stresses.rod_max_utilisation_edge,
+            "1",
+            "index of the edge where the rod's utilisation is largest",
+        ),
+        "max_utilisation": cf_variable(
+            (), stresses.max_utilisation, "1", "largest utilisation of any edge"
+        ),
+    }
+
+
 def _shape_fit(fit, target_kind: str) -> dict:
     if fit is None:
         return {}
@@ -277,6 +322,8 @@ def _attrs(result, design, settings, reachability) -> dict:
         "constraint_report": design.constraints().summary(),
         "reachability": reachability.summary(),
         "settings": text,
+        "section": to_json(settings.section.as_dict()),
+        "section_description": settings.section.describe(),
         "settings_sha256": hashlib.sha256(text.encode()).hexdigest(),
     }
     if target.formula is not None:
@@ -309,6 +356,7 @@ def simulation_dataset(
     data = {
         **_geometry(result, design),
         **_mechanics(result),
+        **_stresses(result.stresses),
         **_shape_fit(result.fit, design.target.kind),
         **_design_vars(design, reachability),
         **_snapshots(result),
