@@ -291,9 +291,7 @@ SOURCES = {
         "results/benchmarks/forward_sweep.md", "python benchmarks/forward.py --sweep"
     ),
     "equilibria": Source("results/benchmarks/equilibria.md", "python benchmarks/equilibria.py"),
-    "sensitivity": Source(
-        "results/benchmarks/sensitivity.md", "python benchmarks/sensitivity.py"
-    ),
+    "sensitivity": Source("results/benchmarks/sensitivity.md", "python benchmarks/sensitivity.py"),
     "optimizers": Source(
         "results/benchmarks/optimizers/optimizers.md", "python benchmarks/optimizers.py"
     ),
