@@ -7,6 +7,7 @@ import pytest
 
 import gridshell.optimize.evaluation as evaluation
 from gridshell.design.design import paper_design
+from gridshell.mechanics.presets import PRESETS
 from gridshell.optimize.evaluation import STAGE_PENALTY, FitnessEvaluator, FitnessSettings
 from gridshell.simulation import SimulationSettings, simulate
 
@@ -195,3 +196,39 @@ def test_the_station_measure_scores_the_station_fitness(counted):
     assert reasons == ["ok"] and fitness[0] == fit.station_fitness != fit.fitness
     with pytest.raises(ValueError, match="unknown fitness measure 'mean'"):
         FitnessSettings(measure="mean")
+
+
+def test_utilisation_above_its_limit_is_a_shape_violation():
+    """The paper's rod bends to fibre strains of about 3.5 % in the Table 2 hemisphere at 2
+    edges per cell: utilisation about 3.5 against f = 0.01 E; off by default."""
+    rated = SimulationSettings(nodes_per_cell=2, section=PRESETS["paper-rod"].section)
+    u = simulate(TABLE2, rated).stresses.max_utilisation
+    assert 2 < u < 5
+    fitness, reasons, _ = FitnessEvaluator(
+        TABLE2.target, 5, FitnessSettings(simulation=rated)
+    ).evaluate(TABLE2.genes)
+    assert reasons == ["ok"]
+    strict = FitnessEvaluator(
+        TABLE2.target, 5, FitnessSettings(simulation=rated, utilisation_limit=1.0)
+    )
+    fitness, reasons, _ = strict.evaluate(TABLE2.genes)
+    assert fitness[0] == np.inf and reasons[0].startswith(f"utilisation {u:.4g} above the limit 1")
+    assert "bending" in reasons[0]
+    graded = strict.graded_fitness(TABLE2.genes)[0]
+    assert graded == pytest.approx(
+        min(simulate(TABLE2, rated).fit.fitness + u - 1, 10 + (u - 1) / u)
+    )
+    loose = FitnessEvaluator(
+        TABLE2.target, 5, FitnessSettings(simulation=rated, utilisation_limit=5.0)
+    )
+    assert loose.evaluate(TABLE2.genes)[1] == ["ok"]
+
+
+def test_a_utilisation_limit_needs_a_rod_with_strengths():
+    with pytest.raises(ValueError, match="utilisation_limit needs a rod with design strengths"):
+        FitnessSettings(utilisation_limit=1.0)
+    with pytest.raises(ValueError, match="utilisation_limit must be finite and > 0"):
+        FitnessSettings(
+            utilisation_limit=0.0,
+            simulation=SimulationSettings(section=PRESETS["paper-rod"].section),
+        )

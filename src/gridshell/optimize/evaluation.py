@@ -11,8 +11,10 @@ Checks, in order; the first one that fails gives ``+inf`` and its reason:
    ``ArithmeticError`` from building the rod network or solving -> ``"simulation failed:
    ..."``) and converged;
 5. its equilibrium is stable (when ``require_stable``);
-6. GC7, no node below the ground, and the largest axial strain at most ``strain_limit``
-   (both are checked; the reason names each one violated).
+6. GC7, no node below the ground, the largest axial strain at most ``strain_limit`` and,
+   when ``utilisation_limit`` is set, the largest utilisation of the rods
+   (:mod:`gridshell.mechanics.stresses`) at most that limit (all are checked; the reason names
+   each one violated).
 
 A design passing all of them scores eq. (22) (R_eq text reading) and the reason ``"ok"``:
 by default the paper's node mean (``SimulationResult.fit.fitness``), with
@@ -28,10 +30,11 @@ badly: the summed GC1-GC6 violation amounts
 reachability excess ``worst_ratio - 1``, or, for a simulated shape that breaks GC7 or the strain
 limit (one stage, ``"shape"``), the strain excess ``max_strain / strain_limit - 1`` plus the
 ground depth in units of ``strain_limit * R_eq`` (``-z_min / (strain_limit R_eq)``: with the
-1 % limit a node 1 % of R_eq below the ground weighs as much as a strain at twice the limit);
-0 for the other stages. GC7 and strain share a stage because neither is nearer to a valid
-design than the other: with many rods the search crosses both (near the 26-rod Gaussian's
-initial chromosome, which strains beyond the limit, most samples also sink below the ground).
+1 % limit a node 1 % of R_eq below the ground weighs as much as a strain at twice the limit)
+plus the utilisation excess ``max_utilisation / utilisation_limit - 1``; 0 for the other
+stages. GC7 and strain share a stage because neither is nearer to a valid design than the
+other: with many rods the search crosses both (near the 26-rod Gaussian's initial chromosome,
+which strains beyond the limit, most samples also sink below the ground).
 
 - Checks before or without a shape (constraints, reachability, convergence, stability,
   invalid genes) score ``STAGE_PENALTY[stage] + m / (1 + m)``: each stage occupies its own
@@ -111,7 +114,9 @@ class FitnessSettings:
     in the paper); ``shape_penalty_weight``: weight ``w > 0`` of the excess in the graded value
     of a shape over the strain limit or below the ground, ``eq22 + w m`` (module docstring);
     ``measure``: the eq. (22) mean that scores a design, ``"node"`` (the paper's) or
-    ``"station"`` (stations fixed in rest arc length, the same at every resolution).
+    ``"station"`` (stations fixed in rest arc length, the same at every resolution);
+    ``utilisation_limit``: largest admissible utilisation of the rods (1: the design strength;
+    None: not checked, the default), needs a section with design strengths.
     """
 
     strain_limit: float = 0.01
@@ -122,6 +127,7 @@ class FitnessSettings:
     graded: bool | None = None
     shape_penalty_weight: float = 1.0
     measure: FitnessMeasure = "node"
+    utilisation_limit: float | None = None
 
     def __post_init__(self):
         for name in ("strain_limit", "shape_penalty_weight"):
@@ -130,6 +136,15 @@ class FitnessSettings:
                 raise ValueError(f"{name} must be finite and > 0, got {value!r}")
         check_final_angle_reading(self.final_angle_reading)
         check_fitness_measure(self.measure)
+        limit = self.utilisation_limit
+        if limit is not None:
+            if isinstance(limit, bool) or not (np.isfinite(limit) and limit > 0):
+                raise ValueError(f"utilisation_limit must be finite and > 0, got {limit!r}")
+            if not self.simulation.section.has_strength:
+                raise ValueError(
+                    "utilisation_limit needs a rod with design strengths (bending_strength); "
+                    f"the rod is a {self.simulation.section.describe()}"
+                )
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -178,6 +193,13 @@ def check_result(result: SimulationResult, settings: FitnessSettings) -> Evaluat
     if result.max_strain > settings.strain_limit:
         reasons.append(f"strain {result.max_strain:.4g} above the limit {settings.strain_limit:g}")
         measure += result.max_strain / settings.strain_limit - 1.0
+    limit = settings.utilisation_limit
+    if limit is not None and result.stresses.max_utilisation > limit:
+        reasons.append(
+            f"utilisation {result.stresses.max_utilisation:.4g} above the limit {limit:g} "
+            f"({result.stresses.worst()})"
+        )
+        measure += result.stresses.max_utilisation / limit - 1.0
     fit = result.fit
     fitness = float(fit.fitness if settings.measure == "node" else fit.station_fitness)
     if reasons:
