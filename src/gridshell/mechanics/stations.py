@@ -31,8 +31,9 @@ from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.prolongation import natural_splines
 
 #: Stations per rod per rod of the grid: ``count = STATIONS_PER_ROD_COUNT * len(rods) + 1``.
-#: A rod of a 2n-rod grid crosses at most n others, so every grid cell of every rod holds at
-#: least 2 * STATIONS_PER_ROD_COUNT stations.
+#: A rod of a 2n-rod grid crosses at most n others and spans about n + 1 cells, so each cell
+#: of the longest rod holds about 2n / (n + 1) * STATIONS_PER_ROD_COUNT stations (27 for 10
+#: rods), shorter rods more.
 STATIONS_PER_ROD_COUNT = 16
 
 
@@ -90,15 +91,22 @@ def station_positions(network: RodNetwork, positions: np.ndarray, stations: Stat
     positions = np.asarray(positions, dtype=float)
     if positions.shape != (network.n_nodes, 3):
         raise ValueError(f"positions have shape {positions.shape}, expected ({network.n_nodes}, 3)")
+    values = [positions[rod] for rod in network.rods]
+    at = [stations.arc[stations.rod == r] for r in range(len(network.rods))]
+    return natural_splines(rod_knots(network), values, at)
+
+
+def rod_knots(network: RodNetwork) -> list[np.ndarray]:
+    """Per rod, the rest arc length of its nodes from its first end (m): the interpolation
+    knots. A merged end's crossing node, prescribed at the rod end's final position, stands for
+    the rod end, so its knot sits at the end."""
     lengths = rod_lengths(network)
-    knots, values, at = [], [], []
+    knots = []
     for r, rod in enumerate(network.rods):
         start, end = network.rod_rest_ends[r]
         s = (network.rest_positions[rod] - start) @ ((end - start) / lengths[r])
-        s[0], s[-1] = 0.0, lengths[r]  # a merged end's crossing node stands for the rod end
+        s[0], s[-1] = 0.0, lengths[r]
         if np.any(np.diff(s) <= 0):
             raise ValueError(f"nodes of rod {r} are not ordered along its rest line")
         knots.append(s)
-        values.append(positions[rod])
-        at.append(stations.arc[stations.rod == r])
-    return natural_splines(knots, values, at)
+    return knots

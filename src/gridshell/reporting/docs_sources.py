@@ -291,6 +291,7 @@ SOURCES = {
         "results/benchmarks/forward_sweep.md", "python benchmarks/forward.py --sweep"
     ),
     "equilibria": Source("results/benchmarks/equilibria.md", "python benchmarks/equilibria.py"),
+    "stations": Source("results/benchmarks/stations.md", "python benchmarks/stations.py"),
     "sensitivity": Source("results/benchmarks/sensitivity.md", "python benchmarks/sensitivity.py"),
     "optimizers": Source(
         "results/benchmarks/optimizers/optimizers.md", "python benchmarks/optimizers.py"

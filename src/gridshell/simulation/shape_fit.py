@@ -24,7 +24,7 @@ from typing import Literal, get_args
 import numpy as np
 
 from gridshell.mechanics.network import RodNetwork
-from gridshell.mechanics.stations import rod_stations, station_positions
+from gridshell.mechanics.stations import Stations, rod_stations, station_positions
 
 FitnessMeasure = Literal["node", "station"]
 FITNESS_MEASURES: tuple[str, ...] = get_args(FitnessMeasure)
@@ -86,6 +86,20 @@ def eq22_fitness(positions: np.ndarray, target, reading: str = "text") -> float:
     return float(np.mean(np.abs(gamma)) / target.equivalent_radius(reading))
 
 
+def station_fitness(
+    positions: np.ndarray, target, network: RodNetwork, stations: Stations | None = None
+) -> float:
+    """Eq. (22) on ``stations`` of ``network`` (default :func:`rod_stations`) in the state
+    ``positions`` (N, 3), m: the rest-length mean of |Gamma| / R_eq (text reading)."""
+    stations = rod_stations(network) if stations is None else stations
+    at = station_positions(network, np.asarray(positions, dtype=float), stations)
+    return _station_mean(at, stations, target)
+
+
+def _station_mean(at: np.ndarray, stations: Stations, target) -> float:
+    return stations.mean(np.abs(target.residual(at))) / float(target.equivalent_radius("text"))
+
+
 def shape_fit(positions: np.ndarray, target, network: RodNetwork) -> ShapeFit:
     """All fitness measures of node ``positions`` (N, 3) of ``network``, in m, against
     ``target``."""
@@ -101,7 +115,7 @@ def shape_fit(positions: np.ndarray, target, network: RodNetwork) -> ShapeFit:
         mean_distance=float(np.mean(dist)),
         max_distance=float(np.max(dist)),
         equivalent_radius=radius,
-        station_fitness=stations.mean(np.abs(target.residual(at))) / radius,
+        station_fitness=_station_mean(at, stations, target),
         station_mean_distance=stations.mean(station_dist),
         station_max_distance=float(np.max(station_dist)),
     )
