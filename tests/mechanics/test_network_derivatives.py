@@ -46,6 +46,7 @@ def test_rest_derivatives_match_rebuilt_networks(name, nodes_per_cell, joint):
             ("rest_lengths", exact.rest_lengths),
             ("voronoi_lengths", exact.voronoi_lengths),
             ("fixed_final", exact.fixed_final),
+            ("rod_rest_ends", exact.rod_rest_ends),
         ):
             fd = (getattr(plus, field) - getattr(minus, field)) / (2 * h)
             np.testing.assert_allclose(ours[..., i], fd, rtol=0, atol=1e-8, err_msg=gene + field)

@@ -2,10 +2,11 @@
 
 Every gene of the Table 2 hemisphere and Gaussian at 4 and 32 edges per cell: the design is
 re-solved at genes +- h by Newton from its own equilibrium (tight tolerance, same branch, same
-network), and the differences of positions, eq. (22), the KS strain aggregate, the lowest node
-and a user function must match the sensitivities to 1e-5 (relative). The step h = 1e-8 stays
+network), and the differences of positions, eq. (22) over the nodes and over the stations, the
+KS strain aggregate, the lowest node and a user function must match the sensitivities to 1e-5
+(relative). The step h = 1e-8 stays
 a tenth below the nearest topology change and the nearest kink of eq. (22) of every gene (each
-test checks it): at 32 edges per cell the nearest kink of eq. (22) is 2e-7 away, and the
+test checks it): at 32 edges per cell the nearest kink of the node mean is 2e-7 away, and the
 hemisphere's theta_x2 is 1e-5 rad from a topology change (rod x2's stub gets an edge fewer;
 the last test crosses it).
 """
@@ -73,6 +74,7 @@ def test_steps_stay_clear_of_topology_changes_and_kinks(case):
     sens, out = case["sens"], case["out"]
     assert np.all(sens.topology.margins >= 10 * STEP), sens.topology.events
     assert np.all(out.fitness_margin >= 10 * STEP), out.fitness_margin
+    assert np.all(out.station_margin >= 10 * STEP), out.station_margin
     assert sens.definite and "mirror symmetry" in sens.unknowns
 
 
@@ -83,12 +85,13 @@ def test_positions_match_resolved_equilibria(case):
         assert error <= TOLERANCE, (case["design"].gene_names[i], error)
 
 
-def test_fitness_matches_resolved_equilibria(case):
+@pytest.mark.parametrize("measure", ["fitness", "station_fitness"])
+def test_fitness_matches_resolved_equilibria(case, measure):
     out = case["out"]
-    assert out.fitness == pytest.approx(case["base"].fit.fitness, rel=1e-12)
+    assert getattr(out, measure) == pytest.approx(getattr(case["base"].fit, measure), rel=1e-12)
     for i, pair in enumerate(case["pairs"]):
-        fd = _difference(pair, lambda r: r.fit.fitness)
-        error = _relative(fd, out.d_fitness[i])
+        fd = _difference(pair, lambda r: getattr(r.fit, measure))
+        error = _relative(fd, getattr(out, f"d_{measure}")[i])
         assert error <= TOLERANCE, (case["design"].gene_names[i], error)
 
 

@@ -40,13 +40,14 @@ from gridshell.solvers.dofmap import node_dofs
 @dataclass(frozen=True)
 class RestDerivatives:
     """Derivatives (last axis: genes) of the network's rest positions (N, 3, G), rest lengths
-    (m, G), rest Voronoi lengths (s, G) and prescribed final positions (f, 3, G); m per gene
-    unit."""
+    (m, G), rest Voronoi lengths (s, G), prescribed final positions (f, 3, G) and the rods' real
+    rest ends ``rod_rest_ends`` (R, 2, 3, G); m per gene unit."""
 
     positions: np.ndarray
     rest_lengths: np.ndarray
     voronoi_lengths: np.ndarray
     fixed_final: np.ndarray
+    rod_rest_ends: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -100,6 +101,7 @@ def rest_derivatives(network: RodNetwork, d: LayoutDerivatives) -> RestDerivativ
     x_rod, y_rod = layout.crossings[crossing].T if len(crossing) else ([], [])
     dx[crossing_nodes, 0] = d.offsets[y_rod]  # a crossing lies at x = the y-rod's offset
     dx[crossing_nodes, 1] = d.offsets[x_rod]
+    d_ends = np.zeros((len(layout.rods), 2, 3, n_genes))
     for r, (rod, chain) in enumerate(zip(layout.rods, network.rods, strict=True)):
         a = rod.axis
         along = rest[chain, a]
@@ -115,6 +117,8 @@ def rest_derivatives(network: RodNetwork, d: LayoutDerivatives) -> RestDerivativ
         w = ((along - along[lo]) / (along[hi] - along[lo]))[:, None]
         dx[chain, a] = (1.0 - w) * d_station[lo] + w * d_station[hi]
         dx[chain, 1 - a] = d.offsets[r]
+        d_ends[r, :, a] = np.outer([-1.0, 1.0], d.half_lengths[r])
+        d_ends[r, :, 1 - a] = d.offsets[r]
     e = rest[network.edges[:, 1]] - rest[network.edges[:, 0]]
     tangent = e / network.rest_lengths[:, None]
     d_length = np.einsum("ec,ecg->eg", tangent, dx[network.edges[:, 1]] - dx[network.edges[:, 0]])
@@ -123,7 +127,7 @@ def rest_derivatives(network: RodNetwork, d: LayoutDerivatives) -> RestDerivativ
     )
     d_final = np.zeros((len(network.fixed_nodes), 3, n_genes))
     d_final[:, :2] = d.final_ends.reshape(-1, 2, n_genes)  # ends in rod order, - then +
-    return RestDerivatives(dx, d_length, d_voronoi, d_final)
+    return RestDerivatives(dx, d_length, d_voronoi, d_final, d_ends)
 
 
 def _element_columns(n_dofs: int, dofs: np.ndarray, values: np.ndarray) -> csr_matrix:

@@ -14,7 +14,12 @@ derivatives dg/dL, dg/dV are analytic kernels beside the energies
 to L, V and q_d is exact for a fixed network topology
 (:mod:`gridshell.mechanics.network_derivatives`) on top of a fourth-order difference of the
 closed-form layout (:mod:`gridshell.design.layout_derivatives`, exact to about 1e-11). No
-equilibrium is differenced.
+equilibrium is differenced. The full model is not covered: its reference frames depend on the
+loading path.
+
+Outputs (:func:`output_gradients`): eq. (22) over the nodes and over the stations, a KS
+aggregate of the axial strains, the lowest node (GC7) and every node's height; any function of
+the node positions through :meth:`EquilibriumSensitivity.gradient`.
 
 The genes keep the design's mirror symmetry, so when the equilibrium has mirror symmetries the
 solve runs on the unknowns of those symmetries (the same reduction the static solver uses; the
@@ -25,14 +30,15 @@ the merge threshold or a whole number of edges, two rods start or stop crossing)
 :attr:`EquilibriumSensitivity.topology` gives per gene the first-order step to the nearest such
 change and names it; a layout whose crossings change within the stencil raises
 :class:`~gridshell.design.layout_derivatives.TopologyChangeError`. The outputs have kinks of
-their own: eq. (22) where a node's residual changes sign (:attr:`OutputGradients.fitness_margin`
-gives the step to the nearest), the lowest node where two nodes that are not mirror images tie.
+their own: eq. (22) where a node's (a station's) residual changes sign
+(:attr:`OutputGradients.fitness_margin`, ``station_margin``: the step to the nearest), the lowest
+node where two nodes that are not mirror images tie.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -46,6 +52,7 @@ from gridshell.mechanics.network_derivatives import (
     rest_derivatives,
     topology_margins,
 )
+from gridshell.mechanics.stations import Stations, rod_lengths, rod_stations, station_positions
 from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
 from gridshell.simulation.settings import SimulationSettings
 from gridshell.simulation.simulate import (
@@ -246,12 +253,74 @@ def strain_ks(strain: np.ndarray, rho: float = STRAIN_KS_RHO) -> tuple[float, np
     return top + np.log(total) / rho, w[:m] - w[m:]
 
 
+STATION_STEP = 1e-6
+"""Step (gene units) of the central difference that moves the stations' spline knots and arcs
+along their exact derivatives (see :func:`station_derivatives`)."""
+
+
+def station_derivatives(sensitivity: EquilibriumSensitivity):
+    """The network's stations (:mod:`gridshell.mechanics.stations`) on the equilibrium:
+    ``(stations, positions (S, 3), d positions (S, 3, G), d weights (S, G))``, m per gene unit.
+
+    A station is the natural cubic spline through its rod's nodes in rest arc length, at a fixed
+    fraction of the rod's rest length, weighted by a fixed share of it. Its derivative is the
+    spline of the nodes' derivatives (the spline is linear in its values) plus the move of the
+    knots and of the station along the rest geometry's exact derivatives, at fixed node
+    positions; that part, a smooth function of the knots and the arc (C2 where a station crosses
+    a knot), is a central difference with step ``STATION_STEP`` (error near 1e-10).
+    """
+    s, net = sensitivity, sensitivity.network
+    stations = rod_stations(net)
+    at = station_positions(net, s.positions, stations)
+    lengths = rod_lengths(net)
+    ends = net.rod_rest_ends
+    direction = (ends[:, 1] - ends[:, 0]) / lengths[:, None]
+    d_ends = s.rest.rod_rest_ends
+    d_lengths = np.einsum("rc,rcg->rg", direction, d_ends[:, 1] - d_ends[:, 0])
+    per_metre = (stations.arc / lengths[stations.rod])[:, None]
+    d_arc = per_metre * d_lengths[stations.rod]
+    d_weights = (stations.weights / lengths[stations.rod])[:, None] * d_lengths[stations.rod]
+    d_at = np.empty((len(stations), 3, len(s.gene_names)))
+    for i in range(len(s.gene_names)):
+        moved = []
+        for t in (STATION_STEP, -STATION_STEP):
+            shifted = replace(
+                net,
+                rest_positions=net.rest_positions + t * s.rest.positions[..., i],
+                rod_rest_ends=ends + t * d_ends[..., i],
+            )
+            arcs = Stations(stations.rod, stations.arc + t * d_arc[:, i], stations.weights)
+            moved.append(station_positions(shifted, s.positions, arcs))
+        d_at[..., i] = station_positions(net, s.dx_dp[..., i], stations) + (moved[0] - moved[1]) / (
+            2.0 * STATION_STEP
+        )
+    return stations, at, d_at, d_weights
+
+
+def _mean_residual(target: Target, at, d_at, weights, d_weights, moving):
+    """Weighted mean of |Γ| over points ``at`` (P, 3) and its derivative (G,), from the
+    points' derivatives (P, 3, G) and the weights' (P,) and theirs (P, G); with the first-order
+    gene step (G,) at which one of the ``moving`` points' residual changes sign (a kink)."""
+    gamma = target.residual(at)
+    d_gamma = np.einsum("pc,pcg->pg", target.residual_gradient(at), d_at)
+    total = float(weights.sum())
+    value = float(weights @ np.abs(gamma)) / total
+    d_value = (np.abs(gamma) @ d_weights + (weights * np.sign(gamma)) @ d_gamma) / total
+    d_value -= value * d_weights.sum(axis=0) / total
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kink = np.abs(gamma[moving])[:, None] / np.abs(d_gamma[moving])
+    return value, d_value, np.nan_to_num(kink, nan=np.inf).min(axis=0, initial=np.inf)
+
+
 @dataclass(frozen=True)
 class OutputGradients:
     """Outputs of an equilibrium and their derivatives with respect to the genes (G,).
 
     ``fitness``: eq. (22) over the nodes (R_eq as in the text); ``fitness_margin`` (G,): the
     first-order gene step at which a free node's residual changes sign, a kink of eq. (22).
+    ``station_fitness`` and ``station_margin``: the same over the stations (the rest-length
+    mean of :mod:`gridshell.mechanics.stations`; its kinks where a station's residual changes
+    sign).
     ``strain_ks`` with weight ``ks_rho``: the smooth aggregate of :func:`strain_ks`, next to the
     exact ``max_strain``. ``z_min``: height of the lowest free node (GC7; prescribed ends stay
     at z = 0), differentiable where no other node that is not its mirror image ties with it.
@@ -261,6 +330,9 @@ class OutputGradients:
     fitness: float
     d_fitness: np.ndarray
     fitness_margin: np.ndarray
+    station_fitness: float
+    d_station_fitness: np.ndarray
+    station_margin: np.ndarray
     max_strain: float
     strain_ks: float
     d_strain_ks: np.ndarray
@@ -273,24 +345,32 @@ class OutputGradients:
 def output_gradients(
     sensitivity: EquilibriumSensitivity, target: Target, ks_rho: float = STRAIN_KS_RHO
 ) -> OutputGradients:
-    """Eq. (22), the KS aggregate of the strains, the lowest free node and all node heights,
-    with their derivatives with respect to the genes (see :class:`OutputGradients`)."""
-    s, x = sensitivity, sensitivity.positions
+    """Eq. (22) over the nodes and over the stations, the KS aggregate of the strains, the lowest
+    free node and all node heights, with their derivatives with respect to the genes (see
+    :class:`OutputGradients`)."""
+    s, x, net = sensitivity, sensitivity.positions, sensitivity.network
     radius = target.equivalent_radius("text")
-    gamma = target.residual(x)
-    d_gamma = np.einsum("nc,ncg->ng", target.residual_gradient(x), s.dx_dp)
-    d_fitness = (np.sign(gamma) @ d_gamma) / (len(x) * radius)
-    free = s.network.free_nodes
-    with np.errstate(divide="ignore"):
-        kink = np.abs(gamma[free])[:, None] / np.abs(d_gamma[free])
-    net = s.network
+    free = np.zeros(len(x), dtype=bool)
+    free[net.free_nodes] = True
+    ones = np.ones(len(x))
+    fitness, d_fitness, kinks = _mean_residual(
+        target, x, s.dx_dp, ones, np.zeros_like(s.dx_dp[:, 0]), free
+    )
+    stations, at, d_at, d_weights = station_derivatives(s)
+    inner = (stations.arc > 0.0) & (stations.arc < rod_lengths(net)[stations.rod])
+    station_fitness, d_station, station_kinks = _mean_residual(
+        target, at, d_at, stations.weights, d_weights, inner
+    )
     strain = np.linalg.norm(x[net.edges[:, 1]] - x[net.edges[:, 0]], axis=1) / net.rest_lengths
     ks, weights = strain_ks(strain - 1.0, ks_rho)
-    lowest = free[int(np.argmin(x[free, 2]))]
+    lowest = net.free_nodes[int(np.argmin(x[net.free_nodes, 2]))]
     return OutputGradients(
-        fitness=float(np.mean(np.abs(gamma)) / radius),
-        d_fitness=d_fitness,
-        fitness_margin=kink.min(axis=0, initial=np.inf),
+        fitness=fitness / radius,
+        d_fitness=d_fitness / radius,
+        fitness_margin=kinks,
+        station_fitness=station_fitness / radius,
+        d_station_fitness=d_station / radius,
+        station_margin=station_kinks,
         max_strain=float(np.abs(strain - 1.0).max()),
         strain_ks=ks,
         d_strain_ks=weights @ s.strain_derivatives(),
