@@ -191,6 +191,20 @@ def _stresses(stresses) -> dict:
     }
 
 
+def _distances(fit, prefix: str, where: str, mean: str) -> dict:
+    """Mean and largest distance to the target (m, and / R_eq) of the nodes or the stations:
+    the ``{prefix}mean_distance`` ... fields of ``fit``."""
+    out = {}
+    for stat, adjective in (("mean", mean), ("max", "largest")):
+        name = f"{prefix}{stat}_distance"
+        what = f"{adjective} {where} distance to the target"
+        out[name] = cf_variable((), getattr(fit, name), "m", what)
+        out[f"{name}_rel"] = cf_variable(
+            (), getattr(fit, f"{name}_rel"), "1", f"{what} / R_eq (text reading)"
+        )
+    return out
+
+
 def _shape_fit(fit, target_kind: str) -> dict:
     if fit is None:
         return {}
@@ -209,24 +223,6 @@ def _shape_fit(fit, target_kind: str) -> dict:
             units,
             "fitness of eq. (22) with R_eq = (3/2 pi V)^(1/3) (printed reading)",
         ),
-        "mean_distance": cf_variable(
-            (), fit.mean_distance, "m", "mean node distance to the target"
-        ),
-        "max_distance": cf_variable(
-            (), fit.max_distance, "m", "largest node distance to the target"
-        ),
-        "mean_distance_rel": cf_variable(
-            (),
-            fit.mean_distance_rel,
-            "1",
-            "mean node distance to the target / R_eq (text reading)",
-        ),
-        "max_distance_rel": cf_variable(
-            (),
-            fit.max_distance_rel,
-            "1",
-            "largest node distance to the target / R_eq (text reading)",
-        ),
         "station_fitness": cf_variable(
             (),
             fit.station_fitness,
@@ -234,24 +230,8 @@ def _shape_fit(fit, target_kind: str) -> dict:
             "fitness of eq. (22) on stations fixed in rest arc length, rest-length mean "
             "|Gamma| / R_eq (text reading): independent of the nodes per cell",
         ),
-        "station_mean_distance": cf_variable(
-            (), fit.station_mean_distance, "m", "rest-length mean station distance to the target"
-        ),
-        "station_max_distance": cf_variable(
-            (), fit.station_max_distance, "m", "largest station distance to the target"
-        ),
-        "station_mean_distance_rel": cf_variable(
-            (),
-            fit.station_mean_distance_rel,
-            "1",
-            "rest-length mean station distance to the target / R_eq (text reading)",
-        ),
-        "station_max_distance_rel": cf_variable(
-            (),
-            fit.station_max_distance_rel,
-            "1",
-            "largest station distance to the target / R_eq (text reading)",
-        ),
+        **_distances(fit, "", "node", "mean"),
+        **_distances(fit, "station_", "station", "rest-length mean"),
         "rod_loop": _flag(
             (),
             fit.loop,
