@@ -7,6 +7,7 @@ import pytest
 
 import gridshell as gs
 from gridshell.io import read_dataset, simulation_dataset, write_dataset
+from gridshell.mechanics.presets import rod_section
 from gridshell.solvers.static import StaticSettings
 
 SNAPSHOTS = (0.0, 0.3, 1.0)
@@ -24,6 +25,16 @@ def simulated(tmp_path_factory, name: str, **settings):
 @pytest.fixture(scope="session")
 def hemisphere(tmp_path_factory):
     return simulated(tmp_path_factory, "hemisphere")
+
+
+@pytest.fixture(scope="session")
+def with_strength(tmp_path_factory):
+    """The paper's rod with its design strength: the dataset holds utilisation."""
+    path, ds = simulated(
+        tmp_path_factory, "hemisphere", section=rod_section({"preset": "paper-rod"})
+    )
+    assert "edge_utilisation" in ds
+    return path, ds
 
 
 @pytest.fixture(scope="session")

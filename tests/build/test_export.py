@@ -13,15 +13,6 @@ from gridshell.reporting.figures import dataset_target, rod_nodes
 from gridshell.reporting.result_fields import NotDeployedError
 
 
-@pytest.fixture(scope="module")
-def with_utilisation(hemisphere):
-    """The hemisphere with a known per-edge utilisation (a ramp over the edges)."""
-    path, ds = hemisphere
-    ds = ds.copy()
-    ds["edge_utilisation"] = ("edge", np.linspace(0.1, 0.9, ds.sizes["edge"]))
-    return path, ds
-
-
 def rhino_objects(path):
     """{layer full path: [(name, user strings, points (k, 3))]} of a .3dm file."""
     model = rhino3dm.File3dm.Read(str(path))
@@ -78,8 +69,8 @@ def test_3dm_round_trip(hemisphere, tmp_path):
                 np.testing.assert_allclose(ends[(str(r), end)], source.values[r, k], atol=1e-12)
 
 
-def test_3dm_carries_each_rods_max_utilisation(with_utilisation, tmp_path):
-    path, ds = with_utilisation
+def test_3dm_carries_each_rods_max_utilisation(with_strength, tmp_path):
+    path, ds = with_strength
     (written,) = export(ds, path, "3dm", tmp_path / "design.3dm")
     layers = rhino_objects(written)
     rods = [obj for name, objs in layers.items() if name.endswith("rods") for obj in objs]
@@ -125,12 +116,13 @@ def test_obj_round_trip(hemisphere, tmp_path):
             np.testing.assert_array_equal(lines[label], nodes[r])
 
 
-def test_json_round_trip(with_utilisation, tmp_path):
-    path, ds = with_utilisation
+def test_json_round_trip(with_strength, tmp_path):
+    path, ds = with_strength
     (written,) = export(ds, path, "json", tmp_path / "design.json")
     doc = json.loads(written.read_text())
     assert doc["schema"] == JSON_SCHEMA and doc["units"]["length"] == "m"
-    assert doc["section"] == json.loads(ds.attrs["settings"])["section"]
+    assert doc["section"] == json.loads(ds.attrs["section"])
+    assert doc["design"]["section_description"] == ds.attrs["section_description"]
     nodes = doc["nodes"]
     np.testing.assert_array_equal([n["flat"] for n in nodes], ds.rest_positions.values)
     np.testing.assert_array_equal([n["deployed"] for n in nodes], ds.positions.values)
@@ -185,8 +177,8 @@ def read_vtu(path) -> dict:
     }
 
 
-def test_vtu_and_pvd_round_trip(with_utilisation, tmp_path):
-    path, ds = with_utilisation
+def test_vtu_and_pvd_round_trip(with_strength, tmp_path):
+    path, ds = with_strength
     written = export(ds, path, "vtu", tmp_path / "design.vtu")
     assert {p.name for p in written} == {"design.vtu", "design.pvd"} | {
         f"snapshot_{k:03d}.vtu" for k in range(ds.sizes["snapshot"])

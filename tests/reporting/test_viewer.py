@@ -13,6 +13,7 @@ from chromium import CHROMIUM, load_page  # tests/reporting/chromium.py
 
 import gridshell as gs
 from gridshell.io import simulation_dataset
+from gridshell.mechanics.presets import rod_section
 from gridshell.reporting.figures import rod_nodes
 from gridshell.reporting.viewer import viewer_figure, write_viewer
 from gridshell.solvers.static import StaticSettings
@@ -32,9 +33,10 @@ def plain():
 
 
 @pytest.fixture(scope="module")
-def with_utilisation(plain):
-    ds = plain.copy()
-    ds["edge_utilisation"] = ("edge", np.linspace(0.05, 0.6, ds.sizes["edge"]))
+def with_utilisation():
+    """The paper's rod with its design strength: the dataset holds utilisation."""
+    ds = dataset("hemisphere", section=rod_section({"preset": "paper-rod"}))
+    assert "edge_utilisation" in ds
     return ds
 
 
@@ -54,7 +56,7 @@ def test_the_shell_is_coloured_by_utilisation_when_the_dataset_has_it(with_utili
     expected = [util[(edges == n).any(axis=1)].max() for n in first]
     np.testing.assert_allclose(shell.line.color[: len(first)], expected)
     np.testing.assert_allclose(shell.z[: len(first)], with_utilisation.positions.values[first, 2])
-    assert "max utilisation 0.6" in fig.layout.title.text
+    assert f"max utilisation {util.max():.3g}" in fig.layout.title.text
 
 
 def test_without_utilisation_it_colours_by_distance_and_says_so(plain):

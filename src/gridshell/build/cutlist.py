@@ -2,7 +2,7 @@
 
 Per rod: its flat length, the stations of its crossings measured along the flat rod from its
 start end (the end at the negative x or y of the footprint), its two ends in the footprint and
-on the final boundary, section and material. Per crossing: its two rods (the x-family rod
+on the final boundary, section and material (in words). Per crossing: its two rods (the x-family rod
 first), both stations, its deployed position and its node(s) in the dataset. Every number
 comes from the result dataset; lengths in m in the CSV files, in mm in the Markdown.
 
@@ -23,10 +23,9 @@ import xarray as xr
 from gridshell.io import write_atomically
 from gridshell.reporting.result_fields import (
     check_deployed,
-    describe,
     rod_families,
     rod_max_utilisation,
-    section_material,
+    section_text,
     utilisation_note,
 )
 
@@ -146,7 +145,6 @@ def cut_list(ds: xr.Dataset, source="dataset") -> CutList:
     for row in crossings.itertuples():
         stations.setdefault(row.rod_a, []).append((row.station_a_m, row.crossing))
         stations.setdefault(row.rod_b, []).append((row.station_b_m, row.crossing))
-    materials = section_material(ds)
     finals = ds.rod_end_final.values
     max_util = rod_max_utilisation(ds)
     rod_rows = []
@@ -165,9 +163,7 @@ def cut_list(ds: xr.Dataset, source="dataset") -> CutList:
             footprint = ds.rod_end_initial.values[r, end]
             row |= {f"{name}_footprint_{c}_m": footprint[i] for i, c in enumerate("xy")}
             row |= {f"{name}_boundary_{c}_m": finals[r, end, i] for i, c in enumerate("xyz")}
-        row["section"] = describe(materials["section"])
-        if "material" in materials:
-            row["material"] = describe(materials["material"])
+        row["section"] = section_text(ds)
         if max_util is not None:
             row["max_utilisation"] = max_util[r]
         rod_rows.append(row)
@@ -176,8 +172,7 @@ def cut_list(ds: xr.Dataset, source="dataset") -> CutList:
         f"status: converged; stable: {'yes' if int(ds.stable) else 'no'}; "
         f"check: {ds.attrs.get('fitness_check', 'not recorded')}",
         utilisation_note(ds),
-        f"section: {describe(materials['section'])}"
-        + (f"; material: {describe(materials['material'])}" if "material" in materials else ""),
+        f"section and material: {section_text(ds)}",
         "stations: distance along the flat rod from its start end (the footprint end at "
         "negative x for x rods, negative y for y rods)",
     )

@@ -20,7 +20,8 @@ from gridshell.reporting.result_fields import (
     node_max,
     rod_families,
     rod_max_utilisation,
-    section_material,
+    section_mapping,
+    section_text,
     utilisation_note,
 )
 
@@ -76,7 +77,8 @@ def _meta(ds: xr.Dataset) -> dict:
         "stable": bool(int(ds.stable)),
         "check": a.get("fitness_check", "not recorded"),
         "gridshell_version": a["gridshell_version"],
-        **section_material(ds),
+        "section": section_mapping(ds),
+        "section_description": section_text(ds),
     }
     for name in ("fitness", "mean_distance", "max_distance", "max_abs_strain"):
         if name in ds:

@@ -41,9 +41,8 @@ def json_document(m: BuildModel) -> dict:
         "schema": JSON_SCHEMA,
         "units": {"length": "m", "utilisation": "1"},
         "source": m.source,
-        "design": {k: v for k, v in m.meta.items() if k not in ("section", "material")},
+        "design": {k: v for k, v in m.meta.items() if k != "section"},
         "section": m.meta["section"],
-        "material": m.meta.get("material"),
         "utilisation": {"available": utilisation is not None, "note": m.utilisation_note},
         "nodes": [
             {

@@ -1,7 +1,7 @@
 """Rhino ``.3dm`` export (rhino3dm, model units metres).
 
 Layers: one root layer named after the design (its user text: title, source, status,
-utilisation, section, material), with ``flat`` and ``deployed`` below it, and below each of
+utilisation, section and material), with ``flat`` and ``deployed`` below it, and below each of
 those ``x rods``, ``y rods`` (one polyline per rod), ``crossings`` and ``ends`` (points). Every
 rod carries the user text ``rod``, ``label``, ``family``, ``length_m`` (flat length) and
 ``max_utilisation`` (or why there is none); crossings carry ``crossing``, ``rods`` and
@@ -100,7 +100,8 @@ def write_3dm(m: BuildModel, path) -> list[Path]:
         "source": m.source,
         "status": f"converged; stable: {m.meta['stable']}; check: {m.meta['check']}",
         "utilisation": m.utilisation_note,
-        **{key: json.dumps(m.meta[key]) for key in ("section", "material") if key in m.meta},
+        "section": m.meta["section_description"],
+        "section_json": json.dumps(m.meta["section"]),
     }
     root = _layer(doc, m.name, None, meta)
     for state in STATES:

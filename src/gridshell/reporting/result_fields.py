@@ -90,19 +90,21 @@ def node_distance(ds: xr.Dataset, positions: np.ndarray | None = None) -> np.nda
     return dataset_target(ds).closest_points(points)[1]
 
 
-def section_material(ds: xr.Dataset) -> dict[str, dict]:
-    """Section and material of the rods: the ``section`` and ``material`` attributes (JSON)
-    when the dataset has them, else the ``section`` entry of its simulation settings."""
-    out = {key: json.loads(ds.attrs[key]) for key in ("section", "material") if key in ds.attrs}
-    if "section" not in out:
-        out["section"] = json.loads(ds.attrs["settings"])["section"]
-    return out
+def section_mapping(ds: xr.Dataset) -> dict:
+    """Section and material of the rods (shape, dimensions in m, moduli and strengths in Pa):
+    the dataset's ``section`` attribute (JSON), else the ``section`` of its settings."""
+    if "section" in ds.attrs:
+        return json.loads(ds.attrs["section"])
+    return json.loads(ds.attrs["settings"])["section"]
 
 
-def describe(values: dict) -> str:
-    """``key=value`` text of a section or material mapping (numbers to 4 significant digits)."""
+def section_text(ds: xr.Dataset) -> str:
+    """The rods' section and material in words: the dataset's ``section_description``
+    attribute when it has one, else its section mapping as ``key=value`` text."""
+    if "section_description" in ds.attrs:
+        return str(ds.attrs["section_description"])
     return ", ".join(
         f"{key}={value:.4g}" if isinstance(value, float) else f"{key}={value}"
-        for key, value in values.items()
+        for key, value in section_mapping(ds).items()
         if value is not None
     )
