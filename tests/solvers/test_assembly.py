@@ -135,3 +135,34 @@ def test_gradient_scatter_equals_bincount_exactly(network):
     for d, g in zip(dofs, grads, strict=True):
         expected += np.bincount(d.ravel(), weights=g.ravel(), minlength=model.n_dofs)
     np.testing.assert_array_equal(scatter_gradient(model.n_dofs, dofs, grads), expected)
+
+
+@pytest.mark.parametrize("kind", ["centreline", "symmetry-reduced", "full"])
+def test_band_is_the_lower_triangle_of_the_reference_sum_exactly(network, kind):
+    """Each band entry sums the same values in the same order as the reference assembly."""
+    model = _models(network)[kind]
+    _, _, blocks = model.evaluate(_state(model, 6), True)
+    diagonal = np.random.default_rng(7).uniform(1.0, 2.0, model.n_dofs)
+    expected = _reference(model.n_dofs, model.dofs, model.element_dofs, blocks, diagonal)
+    system = model.assembler.system(blocks, diagonal)
+    permuted = expected[np.ix_(system.perm, system.perm)]
+    n, width = len(permuted), system.bandwidth
+    band = np.zeros_like(system.band)
+    for k in range(width + 1):
+        band[k, : n - k] = np.diagonal(permuted, -k)
+    assert np.abs(np.triu(permuted, width + 1)).max(initial=0.0) == 0.0
+    np.testing.assert_array_equal(system.band, band)
+
+
+def test_back_on_all_free_dofs_the_free_assembler_serves_again(network):
+    model = CentrelineModel(network, Section())
+    free = model.assembler
+    model.use_dofmap(symmetric_dofmap(network, model.free, symmetry_group(network)))
+    assert model.assembler is not free
+    model.use_dofmap(DofMap.identity(model.free))
+    assert model.assembler is free
+    scaled = DofMap(
+        model.free, np.arange(len(model.free)), np.full(len(model.free), 2.0), len(model.free)
+    )
+    model.use_dofmap(scaled)
+    assert model.assembler is not free and model.assembler.dofmap is scaled

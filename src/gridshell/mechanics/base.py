@@ -54,9 +54,15 @@ class NetworkModel:
         return self._free_assembler
 
     def use_dofmap(self, dofmap: DofMap) -> None:
-        """Let solvers work on the unknowns of ``dofmap`` (e.g. a symmetry reduction)."""
+        """Let solvers work on the unknowns of ``dofmap`` (e.g. a symmetry reduction); back on
+        all free DOFs, the free-DOF assembler (and the plans it has made) serves again."""
         self.dofs = dofmap
-        self.assembler = DofAssembler(self.n_dofs, dofmap, self.element_dofs)
+        free = self._free_assembler
+        self.assembler = (
+            free
+            if dofmap.same_as(free.dofmap)
+            else DofAssembler(self.n_dofs, dofmap, self.element_dofs)
+        )
 
     def free_hessian(self, q: np.ndarray):
         """Elastic Hessian over ALL free DOFs at ``q`` (CSC), whatever unknowns the solvers use:

@@ -100,6 +100,28 @@ def _block_entries(dofs, local, coef):
 
 
 @njit(cache=True)
+def _band_entries(source, rows, cols, weights, inverse, bandwidth):
+    """The entries (rows[i], cols[i]) in the lower band of the matrix reordered by ``inverse``
+    (new index of each unknown), in their given order: (source, flat index in the Fortran
+    (bandwidth + 1, n) band storage (i - j, j), weight)."""
+    count = 0
+    for e in range(rows.shape[0]):
+        count += inverse[rows[e]] >= inverse[cols[e]]
+    out_source = np.empty(count, np.int64)
+    target = np.empty(count, np.int64)
+    out_weights = np.empty(count)
+    k = 0
+    for e in range(rows.shape[0]):
+        i, j = inverse[rows[e]], inverse[cols[e]]
+        if i >= j:
+            out_source[k] = source[e]
+            target[k] = j * (bandwidth + 1) + (i - j)
+            out_weights[k] = weights[e]
+            k += 1
+    return out_source, target, out_weights
+
+
+@njit(cache=True)
 def _add_at(out, index, values):
     """out[index[i]] += values[i], in order."""
     for i in range(index.shape[0]):
@@ -161,14 +183,11 @@ class DofAssembler:
         cols = np.concatenate([f[2] for f in families])
         indptr, indices, slot = _csc_pattern(rows, cols, n)
         self._indptr, self._indices = indptr.astype(np.int32), indices.astype(np.int32)
-        ends = np.cumsum([len(f[0]) for f in families])
-        self._csc = _Plan(
-            len(indices),
-            [(f[0], s, f[3]) for f, s in zip(families, np.split(slot, ends[:-1]), strict=True)],
-        )
+        self._slot = slot  # of each family's entries in turn, in the CSC data
+        self._csc = None  # plan of the CSC data, built on the first call of hessian()
         self._band = None  # (plan, perm, bandwidth), built on the first call of system()
         self._element_dofs = element_dofs
-        self._dofmap = dofmap
+        self.dofmap = dofmap
 
     def _values(self, blocks: list[np.ndarray], diagonal: np.ndarray | None):
         return [*blocks, None if diagonal is None else diagonal[self._diagonal_dofs]]
@@ -180,6 +199,13 @@ class DofAssembler:
         ``diagonal`` (length n_dofs) is added to the diagonal of the model's Hessian (masses,
         damping) when given.
         """
+        if self._csc is None:
+            ends = np.cumsum([len(f[0]) for f in self._families])
+            slots = np.split(self._slot, ends[:-1])
+            self._csc = _Plan(
+                len(self._indices),
+                [(f[0], s, f[3]) for f, s in zip(self._families, slots, strict=True)],
+            )
         data = self._csc.scatter(self._values(blocks, diagonal))
         if self.n <= DENSE_LIMIT:  # small: dense, as the stability certificate reads it
             columns = np.repeat(np.arange(self.n), np.diff(self._indptr))
@@ -216,7 +242,7 @@ class DofAssembler:
             np.einsum("kij,kj->ki", h, vector[dofs])
             for dofs, h in zip(self._element_dofs, blocks, strict=True)
         ]
-        return self._dofmap.reduce(scatter_gradient(self.n_dofs, self._element_dofs, products))
+        return self.dofmap.reduce(scatter_gradient(self.n_dofs, self._element_dofs, products))
 
     def _band_plan(self):
         """(plan, perm, bandwidth) of the lower band in the narrower of the given order and
@@ -237,12 +263,7 @@ class DofAssembler:
         inverse, perm, bandwidth = best
         if n * (bandwidth + 1) ** 2 > BAND_WORK_LIMIT:
             return None, perm, bandwidth
-        parts = []
-        for source, r, c, weights in self._families:
-            i, j = inverse[r], inverse[c]
-            lower = np.flatnonzero(i >= j)
-            target = j[lower] * (bandwidth + 1) + (i[lower] - j[lower])  # Fortran (i - j, j)
-            parts.append((source[lower], target, weights[lower]))
+        parts = [_band_entries(*family, inverse, bandwidth) for family in self._families]
         return _Plan(n * (bandwidth + 1), parts), perm, bandwidth
 
 

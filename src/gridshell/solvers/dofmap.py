@@ -35,6 +35,18 @@ class DofMap:
         free = np.asarray(free, dtype=np.int64)
         return cls(free, np.arange(len(free)), np.ones(len(free)), len(free))
 
+    def same_as(self, other: DofMap) -> bool:
+        """Does ``other`` map the same unknowns onto the same DOFs with the same coefficients
+        (whatever its description)?"""
+        return self.n_reduced == other.n_reduced and all(
+            np.array_equal(a, b)
+            for a, b in (
+                (self.full, other.full),
+                (self.reduced, other.reduced),
+                (self.coef, other.coef),
+            )
+        )
+
     def expand(self, r: np.ndarray, template: np.ndarray) -> np.ndarray:
         """Full DOF vector: ``template`` (prescribed values) with the mapped DOFs set from r."""
         q = template.copy()
