@@ -52,7 +52,8 @@ from gridshell.mechanics.network_derivatives import (
     rest_derivatives,
     topology_margins,
 )
-from gridshell.mechanics.stations import Stations, rod_lengths, rod_stations, station_positions
+from gridshell.mechanics.prolongation import natural_splines
+from gridshell.mechanics.stations import rod_knots, rod_lengths, rod_stations
 from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
 from gridshell.simulation.settings import SimulationSettings
 from gridshell.simulation.simulate import (
@@ -267,34 +268,39 @@ def station_derivatives(sensitivity: EquilibriumSensitivity):
     spline of the nodes' derivatives (the spline is linear in its values) plus the move of the
     knots and of the station along the rest geometry's exact derivatives, at fixed node
     positions; that part, a smooth function of the knots and the arc (C2 where a station crosses
-    a knot), is a central difference with step ``STATION_STEP`` (error near 1e-10).
+    a knot), is a central difference with step ``STATION_STEP`` (error near 1e-10). All
+    splines go through one banded solve.
     """
     s, net = sensitivity, sensitivity.network
+    n_genes = len(s.gene_names)
     stations = rod_stations(net)
-    at = station_positions(net, s.positions, stations)
     lengths = rod_lengths(net)
-    ends = net.rod_rest_ends
+    ends, d_ends = net.rod_rest_ends, s.rest.rod_rest_ends
     direction = (ends[:, 1] - ends[:, 0]) / lengths[:, None]
-    d_ends = s.rest.rod_rest_ends
-    d_lengths = np.einsum("rc,rcg->rg", direction, d_ends[:, 1] - d_ends[:, 0])
-    per_metre = (stations.arc / lengths[stations.rod])[:, None]
-    d_arc = per_metre * d_lengths[stations.rod]
-    d_weights = (stations.weights / lengths[stations.rod])[:, None] * d_lengths[stations.rod]
-    d_at = np.empty((len(stations), 3, len(s.gene_names)))
-    for i in range(len(s.gene_names)):
-        moved = []
+    d_lengths = np.einsum("rc,rcg->rg", direction, d_ends[:, 1] - d_ends[:, 0])[stations.rod]
+    d_arc = (stations.arc / lengths[stations.rod])[:, None] * d_lengths
+    d_weights = (stations.weights / lengths[stations.rod])[:, None] * d_lengths
+    per_rod = [stations.rod == r for r in range(len(net.rods))]
+    knots, values, at = rod_knots(net), [s.positions[rod] for rod in net.rods], []
+    columns = [  # positions and their derivatives for all genes, as columns of one spline
+        np.hstack([s.positions[rod], s.dx_dp[rod].reshape(len(rod), -1)]) for rod in net.rods
+    ]
+    both = natural_splines(knots, columns, [stations.arc[m] for m in per_rod])
+    positions, d_at = both[:, :3], both[:, 3:].reshape(-1, 3, n_genes)
+    moved_knots = []
+    for i in range(n_genes):
         for t in (STATION_STEP, -STATION_STEP):
             shifted = replace(
                 net,
                 rest_positions=net.rest_positions + t * s.rest.positions[..., i],
                 rod_rest_ends=ends + t * d_ends[..., i],
             )
-            arcs = Stations(stations.rod, stations.arc + t * d_arc[:, i], stations.weights)
-            moved.append(station_positions(shifted, s.positions, arcs))
-        d_at[..., i] = station_positions(net, s.dx_dp[..., i], stations) + (moved[0] - moved[1]) / (
-            2.0 * STATION_STEP
-        )
-    return stations, at, d_at, d_weights
+            moved_knots += rod_knots(shifted)
+            at += [(stations.arc + t * d_arc[:, i])[m] for m in per_rod]
+    moved = natural_splines(moved_knots, values * (2 * n_genes), at)
+    moved = moved.reshape(n_genes, 2, len(stations), 3)
+    d_at += np.moveaxis(moved[:, 0] - moved[:, 1], 0, -1) / (2.0 * STATION_STEP)
+    return stations, positions, d_at, d_weights
 
 
 def _mean_residual(target: Target, at, d_at, weights, d_weights, moving):
