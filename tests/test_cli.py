@@ -174,3 +174,90 @@ def test_log_records_go_to_stderr_warnings_by_default_info_with_verbose(monkeypa
     assert "INFO gridshell.optimize.run: an event" in verbose.err
     assert logging.getLogger().handlers == handlers  # main() leaves logging as it found it
     assert "--verbose" in cli.build_parser().format_help()
+
+
+DOME = 'surface: {formula: "0.3*cos(pi*sqrt(x**2 + y**2))", a: 0.5, b: 0.5}\nname: dome\n'
+
+
+def test_simulate_a_target_file_with_a_timber_lath(tmp_path, capsys):
+    """A formula target from a YAML file and the timber-lath preset with a wider lath: the
+    rectangle takes the full model, and the dataset records the rod and its utilisation."""
+    target = tmp_path / "dome.yaml"
+    target.write_text(DOME)
+    out = tmp_path / "dome.nc"
+    argv = ["simulate", "--target-file", str(target), "--nodes-per-cell", "2", "--out", str(out)]
+    rod = ["--rod", "timber-lath", "--rod-set", "width=0.0012", "--max-total-iterations", "2000"]
+    assert cli.main([*argv, *rod]) == 0
+    capsys.readouterr()
+    ds = read_dataset(out)
+    assert ds.attrs["target_name"] == "dome" and ds.attrs["target_kind"] == "formula"
+    assert ds.attrs["model"] == "full" and "rectangle" in ds.attrs["model_reason"]
+    assert json.loads(ds.attrs["section"])["width"] == 0.0012
+    assert ds.attrs["section_description"].startswith("rectangle 1.2 x 0.5 mm")
+    assert float(ds.max_utilisation) == ds.edge_utilisation.values.max()
+
+
+def test_a_json_target_file_takes_paper_parameter_overrides(tmp_path, capsys):
+    target = tmp_path / "flat.json"
+    target.write_text(json.dumps({"surface": {"kind": "paraboloid", "h_P": 0.2}}))
+    out = tmp_path / "flat.nc"
+    argv = ["simulate", "--target-file", str(target), "--nodes-per-cell", "2", "--out", str(out)]
+    assert cli.main(argv) == 0
+    capsys.readouterr()
+    ds = read_dataset(out)
+    assert ds.attrs["target_name"] == "flat" and json.loads(ds.attrs["target_params"])["h_P"] == 0.2
+
+
+@pytest.mark.parametrize(
+    "content, named",
+    [
+        (None, "does not exist"),
+        ("surface: [unclosed", "not YAML or JSON"),
+        ("kind: hemisphere\n", "needs a 'surface' mapping"),
+        ("surface: {kind: hemisphere}\ncolour: red\n", "unknown keys ['colour']"),
+        ("surface: {kind: cylinder}\n", "key surface: target 'bad': unknown kind 'cylinder'"),
+        ('surface: {formula: "0.3", a: 0.5, b: 0.5}\n', "key surface"),
+    ],
+)
+def test_bad_target_files_exit_2_naming_the_file_and_key(tmp_path, content, named, capsys):
+    path = tmp_path / "bad.yaml"
+    if content is not None:
+        path.write_text(content)
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["simulate", "--target-file", str(path)])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert named in err and str(path) in err
+
+
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["--rod", "steel"], "invalid choice: 'steel'"),
+        (["--rod-set", "width=-0.001", "--rod", "timber-lath"], "width must be a positive"),
+        (["--rod-set", "colour=1"], "rod.colour: unknown key"),
+        (["--rod-set", "width"], "'width' is not KEY=VALUE"),
+        (["--rod-set", "radius=big"], "radius='big' is not a number"),
+        (["--target-file", "x.yaml"], "not allowed with argument --target"),
+    ],
+)
+def test_bad_rods_exit_2_naming_the_key(argv, named, capsys):
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["simulate", "--target", "hemisphere", *argv])
+    assert stop.value.code == 2
+    assert named in capsys.readouterr().err.splitlines()[-1]
+
+
+def test_design_a_target_file_under_a_utilisation_limit(tmp_path, capsys):
+    target = tmp_path / "dome.yaml"
+    target.write_text(DOME)
+    out = tmp_path / "dome_design.nc"
+    argv = ["design", "--target-file", str(target), "--optimizer", "cmaes"]
+    budget = ["--max-evaluations", "2", "--nodes-per-cell", "2", "--out", str(out)]
+    assert cli.main([*argv, *budget, "--rod", "paper-rod", "--utilisation-limit", "5"]) == 0
+    assert "dome" in capsys.readouterr().out
+    assert read_dataset(out).attrs["target_name"] == "dome"
+    with pytest.raises(SystemExit) as stop:
+        cli.main([*argv, *budget, "--utilisation-limit", "1", "--overwrite"])
+    assert stop.value.code == 2
+    assert "utilisation_limit needs a rod with design strengths" in capsys.readouterr().err

@@ -2,10 +2,13 @@
 
 from pathlib import Path
 
+import pytest
 import yaml
 from snakemake.utils import validate
+from snakemake_interface_common.exceptions import WorkflowError
 
 from gridshell import pipeline
+from gridshell.mechanics.presets import PRESETS
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -55,3 +58,64 @@ def test_default_config_lets_cmaes_rank_infeasible_designs():
     validate(config, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
     for rods in config["targets"]["gaussian"]["rods"]:
         assert pipeline.fitness_settings(pipeline.search(config, "gaussian", rods)).graded is None
+
+
+SCHEMA_FILE = ROOT / "workflow" / "schemas" / "config.schema.yaml"
+
+
+def _with_fitness(**fitness) -> dict:
+    config = {
+        "targets": {
+            "h": {"surface": {"kind": "hemisphere"}, "rods": [10]},
+            "g": {"surface": {"kind": "gaussian"}, "rods": [10]},
+        },
+        "search": {"fitness": fitness},
+    }
+    validate(config, str(SCHEMA_FILE))
+    return config
+
+
+@pytest.mark.parametrize(
+    "rod, message",
+    [
+        ({"preset": "steel"}, "'steel' is not one of"),
+        ({"preset": "timber-lath", "width": -0.001}, "less than or equal to the minimum of 0"),
+        ({"colour": "red"}, "Additional properties are not allowed"),
+    ],
+)
+def test_the_schema_refuses_unknown_presets_keys_and_negative_dimensions(rod, message):
+    with pytest.raises(WorkflowError, match=message):
+        _with_fitness(rod=rod)
+
+
+@pytest.mark.parametrize(
+    "fitness, message",
+    [
+        ({"rod": {"shape": "tube", "radius": 0.005, "wall_thickness": 0.01}}, "wall_thickness"),
+        ({"rod": {"preset": "timber-lath", "radius": 0.01}}, "radius: not a dimension"),
+        ({"utilisation_limit": 1.0, "rod": {"radius": 0.005}}, "needs a rod with design strengths"),
+        (
+            {"utilisation_limit": 1.0},
+            r"search \(10 rods\)\.fitness\.rod: the rod \(circle d = 20 mm.*cannot carry the "
+            r"bending of target 'h': every rod on it bends to at least 2 /m, so its utilisation "
+            r"is at least 2",
+        ),
+    ],
+)
+def test_bad_rods_are_refused_before_any_job_naming_the_key(fitness, message):
+    config = _with_fitness(**fitness)
+    with pytest.raises(pipeline.ConfigError, match=r"config key search \(10 rods\)\.fitness"):
+        pipeline.check_config(config)
+    with pytest.raises(pipeline.ConfigError, match=message):
+        pipeline.check_config(config)
+
+
+def test_the_timber_config_designs_with_the_timber_lath_under_its_utilisation_limit():
+    config = yaml.safe_load((ROOT / "config" / "timber.yaml").read_text())
+    validate(config, str(SCHEMA_FILE))
+    pipeline.check_config(config)
+    assert set(pipeline.selected_targets(config)) == {"hemisphere-lath", "gaussian-lath"}
+    for name in pipeline.selected_targets(config):
+        fitness = pipeline.fitness_settings(pipeline.search(config, name, 10))
+        assert fitness.simulation.section == PRESETS["timber-lath"].section
+        assert fitness.utilisation_limit == 1.0

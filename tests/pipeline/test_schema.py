@@ -22,12 +22,16 @@ from snakemake.utils import validate
 from snakemake_interface_common.exceptions import WorkflowError
 
 from gridshell import pipeline
+from gridshell.mechanics.presets import PRESETS
+from gridshell.mechanics.section import SHAPES
+from gridshell.mechanics.section import Section as RodSection
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.refine import RefineSettings
 from gridshell.optimize.run import run_design
 from gridshell.optimize.run_settings import OPTIMIZERS, OptimizerName, default_settings
 from gridshell.simulation import SimulationSettings
+from gridshell.solvers.static import StaticSettings
 
 ROOT = Path(__file__).resolve().parents[2]
 SCHEMA_FILE = ROOT / "workflow" / "schemas" / "config.schema.yaml"
@@ -40,11 +44,14 @@ CONFIG = ROOT / "config"
 SOLVER_INTERNALS = {
     "model": "the model is chosen per design ('auto'), not per study",
     "min_end_fraction": "meshing detail of the rod ends",
-    "section": "the paper's rod cross-section and material",
     "bias_gravity": "the bias that selects the upward buckling branch",
     "force_rtol": "Newton tolerance of the static solver",
     "max_iterations": "Newton iteration limit",
-    "static": "continuation settings of the static solver",
+    **{
+        f"static.{f.name}": "continuation settings of the static solver"
+        for f in dataclasses.fields(StaticSettings)
+        if f.name != "max_total_iterations"
+    },
     "dynamic": "time stepping of the dynamic solver",
     "symmetry": "symmetry reduction is exact ('auto'), not a modelling choice",
     "joint": "the paper's shared-node joints (the solver study compares the others)",
@@ -52,6 +59,10 @@ SOLVER_INTERNALS = {
     "coarse_nodes_per_cell": "nested coarse-to-fine solves are a library option for now",
 }
 
+STUDY_ROD = (
+    "the study's rod is the paper-rod preset (the paper's rod with the study's strain limit as "
+    "its strength); the library's Section() has no strength"
+)
 GC5_SPACING = "the paper's GC5 spacing (L_theta, L_Ftheta); the study does not vary it"
 
 
@@ -89,6 +100,8 @@ SECTIONS = [
         renamed={
             "nodes_per_cell": "simulation.nodes_per_cell",
             "radius_bounds": "constraints.radius_bounds",
+            "rod": "simulation.section",
+            "max_total_iterations": "simulation.static.max_total_iterations",
         },
         unconfigured={
             "constraints.angle_bounds": "the angle genes span the quarter [0, pi/2] by geometry",
@@ -100,6 +113,7 @@ SECTIONS = [
             "simulation.smallest_eigenvalue": "search simulations skip the eigenvalue's cost",
             **{f"simulation.{name}": why for name, why in SOLVER_INTERNALS.items()},
         },
+        study_defaults={"rod": STUDY_ROD},
     ),
     # A design run given no optimizer settings uses default_settings(): the GA's engineering
     # default (GASettings.default(), not the paper-sized field defaults) and CMA-ES with
@@ -110,8 +124,11 @@ SECTIONS = [
     Section(
         "reference",
         SimulationSettings(),
-        renamed={"eigenvalue": "smallest_eigenvalue"},
-        unconfigured=SOLVER_INTERNALS,
+        renamed={
+            "eigenvalue": "smallest_eigenvalue",
+            "max_total_iterations": "static.max_total_iterations",
+        },
+        unconfigured=SOLVER_INTERNALS | {"section": "the rod of the run's search.fitness.rod"},
         study_defaults={
             "nodes_per_cell": "reference fidelity, 32 edges per cell (the accuracy study's "
             "choice: <= 1 mm, <= 1 % fitness error); the dataclass default is search fidelity",
@@ -148,7 +165,9 @@ def hint(owner, path: str):
 
 
 def json_types(annotation) -> set[str]:
-    """JSON types a value of ``annotation`` can have."""
+    """JSON types a value of ``annotation`` can have (a settings dataclass: an object)."""
+    if dataclasses.is_dataclass(annotation):
+        return {"object"}
     origin = typing.get_origin(annotation)
     if origin in (typing.Union, types.UnionType):
         return set().union(*(json_types(a) for a in typing.get_args(annotation)))
@@ -158,6 +177,8 @@ def json_types(annotation) -> set[str]:
 
 
 def schema_types(prop: dict) -> set[str]:
+    if "$ref" in prop:  # "#/definitions/<name>"
+        prop = SCHEMA["definitions"][prop["$ref"].rsplit("/", 1)[1]]
     kind = prop["type"]
     return {kind} if isinstance(kind, str) else set(kind)
 
@@ -226,7 +247,9 @@ def test_schema_defaults_are_the_library_defaults(section):
     for key, prop in section.properties.items():
         name = f"{section.key}.{key}"
         default = prop["default"]
-        jsonschema.Draft202012Validator(prop).validate(default)
+        jsonschema.Draft202012Validator(prop | {"definitions": SCHEMA["definitions"]}).validate(
+            default
+        )
         library = attribute(section.defaults, section.path(key))
         if key in section.study_defaults:
             assert plain(default) != plain(library), f"{name} is listed as differing but agrees"
@@ -281,7 +304,10 @@ def validated(config: dict) -> dict:
 def test_a_config_without_settings_builds_the_library_defaults():
     config = validated({"targets": {"dome": {"surface": {"kind": "hemisphere"}, "rods": [10]}}})
     search = pipeline.search(config, "dome", 10)
-    assert pipeline.fitness_settings(search) == FitnessSettings()
+    rod = PRESETS["paper-rod"].section
+    assert pipeline.fitness_settings(search) == FitnessSettings(
+        simulation=SimulationSettings(section=rod)
+    )
     assert pipeline.ga_settings(search) == default_settings("ga")
     assert pipeline.cmaes_settings(search) == default_settings("cmaes")
     assert pipeline.refine_settings(search) == RefineSettings()
@@ -298,3 +324,19 @@ def test_shipped_configs_validate(name):
 def test_paper_config_merged_over_the_default_is_the_papers_ga():
     config = validated(pipeline.deep_merge(load("config.yaml"), load("paper.yaml")))
     assert pipeline.ga_settings(pipeline.search(config, "hemisphere", 10)) == GASettings.paper()
+
+
+def test_rod_keys_are_the_preset_and_the_section_fields():
+    rod = SCHEMA["definitions"]["rod"]["properties"]
+    fields = {f.name: f for f in dataclasses.fields(RodSection)}
+    assert set(rod) == {"preset"} | set(fields)
+    assert tuple(rod["preset"]["enum"]) == tuple(PRESETS)
+    assert tuple(rod["shape"]["enum"]) == SHAPES
+    hints = typing.get_type_hints(RodSection)
+    for key, prop in rod.items():
+        if key != "preset":
+            assert schema_types(prop) <= json_types(hints[key]), key
+    assert SEARCH["fitness"]["properties"]["rod"]["default"] == {"preset": "paper-rod"}
+    config = validated({"targets": {"dome": {"surface": {"kind": "gaussian"}, "rods": [10]}}})
+    search = pipeline.search(config, "dome", 10)
+    assert pipeline.fitness_settings(search).simulation.section == PRESETS["paper-rod"].section

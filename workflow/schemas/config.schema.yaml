@@ -44,6 +44,29 @@ definitions:
       - required: [kind]
         not: {required: [formula]}
       - required: [formula, a, b]
+  rod:
+    description: >
+      Material and cross-section of every rod: a named preset and/or fields that override it
+      (gridshell.mechanics.presets, config/README.md); lengths in m, moduli and strengths in Pa.
+      A rectangle is width b (in the shell surface) by height h (normal to it); a non-round
+      section is simulated with the full (twisting) model.
+    type: object
+    additionalProperties: false
+    properties:
+      preset: {type: string, enum: [paper-rod, gfrp-tube, timber-lath]}
+      shape: {type: string, enum: [circle, tube, rectangle]}
+      youngs_modulus: {type: number, exclusiveMinimum: 0}
+      poisson_ratio: {type: number, exclusiveMinimum: -1, maximum: 0.5}
+      shear_modulus: {type: number, exclusiveMinimum: 0, description: "replaces E / (2 (1 + nu)), e.g. for timber"}
+      density: {type: number, exclusiveMinimum: 0, description: "kg/m^3"}
+      radius: {type: number, exclusiveMinimum: 0, description: "circle or tube (outer) radius"}
+      radius_2: {type: number, exclusiveMinimum: 0, description: "second semi-axis of an elliptic section, normal to the shell"}
+      wall_thickness: {type: number, exclusiveMinimum: 0, description: "tube wall"}
+      width: {type: number, exclusiveMinimum: 0, description: "rectangle side b in the shell surface"}
+      height: {type: number, exclusiveMinimum: 0, description: "rectangle side h normal to the shell (weak-axis bending)"}
+      bending_strength: {type: number, exclusiveMinimum: 0, description: "design bending strength f_m"}
+      axial_strength: {type: number, exclusiveMinimum: 0, description: "design axial strength f_a (default f_m)"}
+      shear_strength: {type: number, exclusiveMinimum: 0, description: "design shear strength f_v"}
   search_override:
     description: >
       Per-target changes to the search settings: any subset of the keys of `search`, merged
@@ -58,7 +81,8 @@ definitions:
         type: object
         propertyNames:
           enum: [strain_limit, require_stable, final_angle_reading, graded, shape_penalty_weight,
-                 nodes_per_cell, radius_bounds, measure]
+                 nodes_per_cell, radius_bounds, measure, utilisation_limit, max_total_iterations,
+                 rod]
       ga:
         type: object
         propertyNames:
@@ -161,6 +185,9 @@ properties:
             maxItems: 2
             default: [0.1, 3.0]
           measure: {type: string, enum: [node, station], default: node, description: "eq. (22) mean that scores a design: over the nodes (the paper's) or over stations fixed in rest arc length (the same at every nodes_per_cell)"}
+          utilisation_limit: {type: ["number", "null"], exclusiveMinimum: 0, default: null, description: "largest admissible rod utilisation (1: the design strength; null: not checked); needs a rod with a bending_strength"}
+          max_total_iterations: {type: integer, minimum: 1, default: 300, description: "Newton iterations a search simulation may take in all before it gives up (thin sections in the full model need more)"}
+          rod: {$ref: "#/definitions/rod", default: {preset: paper-rod}}
       ga:
         description: Genetic algorithm (MATLAB ga option names in config/README.md).
         type: object
@@ -215,6 +242,7 @@ properties:
         items: {type: number, minimum: 0}
         default: [0.0, 0.1, 0.2, 1.0]
       eigenvalue: {type: boolean, default: true, description: "compute the smallest Hessian eigenvalue (N/m)"}
+      max_total_iterations: {type: integer, minimum: 1, default: 300, description: "Newton iterations the re-simulation may take in all before it gives up"}
   studies:
     description: >
       Solver studies drawn beside the designs: "full" the whole study, "quick" its small

@@ -5,7 +5,16 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from gridshell.cli.options import DEFAULT_RODS, add_nodes_per_cell, positive_int
+from gridshell.cli.options import (
+    DEFAULT_RODS,
+    add_iteration_budget,
+    add_nodes_per_cell,
+    add_rod_options,
+    add_target_options,
+    positive_int,
+    rod_from_args,
+    target_from_args,
+)
 from gridshell.design.genes import rods_per_direction
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
@@ -15,7 +24,7 @@ from gridshell.optimize.outcome import design_summary, progress_line
 from gridshell.optimize.run import run_design
 from gridshell.optimize.run_settings import OPTIMIZERS, default_settings
 from gridshell.simulation import SimulationSettings
-from gridshell.surfaces import PAPER_TARGETS, paper_target
+from gridshell.solvers.static import StaticSettings
 
 PROFILES = ("default", "paper")
 
@@ -47,16 +56,21 @@ def _search_settings(args) -> tuple[GASettings | None, CMAESSettings | None]:
 
 
 def cmd_design(args) -> int:
-    """``gridshell design``: inverse design of a paper target, resumable."""
+    """``gridshell design``: inverse design of a paper or file target, resumable."""
     if not Path(args.out).parent.is_dir():
         raise ValueError(f"--out: folder {str(Path(args.out).parent)!r} does not exist")
-    target = paper_target(args.target)
+    target = target_from_args(args)
     n = rods_per_direction(args.rods)
     ga_settings, cmaes_settings = _search_settings(args)
     fitness = FitnessSettings(
         strain_limit=args.strain_limit,
         shape_penalty_weight=args.shape_penalty_weight,
-        simulation=SimulationSettings(nodes_per_cell=args.nodes_per_cell),
+        utilisation_limit=args.utilisation_limit,
+        simulation=SimulationSettings(
+            nodes_per_cell=args.nodes_per_cell,
+            section=rod_from_args(args),
+            static=StaticSettings(max_total_iterations=args.max_total_iterations),
+        ),
     )
     outcome = run_design(
         target,
@@ -85,7 +99,7 @@ def add_design(subparsers) -> None:
         "optional least-squares refinement. Re-running with the same options "
         "resumes an interrupted run from its history file.",
     )
-    p.add_argument("--target", required=True, help=f"paper target: {', '.join(PAPER_TARGETS)}")
+    add_target_options(p.add_mutually_exclusive_group(required=True))
     p.add_argument(
         "--rods",
         type=int,
@@ -145,7 +159,16 @@ def add_design(subparsers) -> None:
         help="CMA-ES: a shape over the strain limit or below the ground scores "
         "eq. (22) + W * excess (default %(default)s)",
     )
+    p.add_argument(
+        "--utilisation-limit",
+        type=float,
+        metavar="U",
+        help="largest admissible rod utilisation (1: the design strength; default: not "
+        "checked; needs a rod with design strengths, e.g. --rod timber-lath)",
+    )
     add_nodes_per_cell(p)
+    add_rod_options(p)
+    add_iteration_budget(p)
     p.add_argument(
         "--out",
         required=True,

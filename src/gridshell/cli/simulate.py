@@ -7,7 +7,16 @@ from pathlib import Path
 
 import pandas as pd
 
-from gridshell.cli.options import DEFAULT_RODS, add_nodes_per_cell, numbers
+from gridshell.cli.options import (
+    DEFAULT_RODS,
+    add_iteration_budget,
+    add_nodes_per_cell,
+    add_rod_options,
+    add_target_options,
+    numbers,
+    rod_from_args,
+    target_from_args,
+)
 from gridshell.design.design import Design, paper_design, paper_reference
 from gridshell.design.genes import rods_per_direction
 from gridshell.design.initial_guess import initial_genes
@@ -15,7 +24,8 @@ from gridshell.design.layout import FINAL_ANGLE_READINGS
 from gridshell.io import simulation_dataset, write_dataset
 from gridshell.reporting.summary import flag_text, result_summary
 from gridshell.simulation import MODELS, SOLVERS, SimulationSettings, simulate
-from gridshell.surfaces import PAPER_TARGETS, paper_target
+from gridshell.solvers.static import StaticSettings
+from gridshell.surfaces import PAPER_TARGETS
 
 
 def _settings(args) -> SimulationSettings:
@@ -27,12 +37,15 @@ def _settings(args) -> SimulationSettings:
         nodes_per_cell=args.nodes_per_cell,
         snapshots=snapshots,
         smallest_eigenvalue=args.eigenvalue,
+        section=rod_from_args(args),
+        static=StaticSettings(max_total_iterations=args.max_total_iterations),
     )
 
 
 def _design(args) -> Design:
-    """Design from --target, --rods and --genes (area-based initial guess without --genes)."""
-    target = paper_target(args.target)
+    """Design from --target or --target-file, --rods and --genes (area-based initial guess
+    without --genes)."""
+    target = target_from_args(args)
     n = rods_per_direction(DEFAULT_RODS if args.rods is None else args.rods)
     genes = (
         numbers(args.genes, "--genes")
@@ -140,7 +153,7 @@ def add_simulate(subparsers) -> None:
         description="Forward simulation of a gridshell design.",
     )
     what = p.add_mutually_exclusive_group(required=True)
-    what.add_argument("--target", help=f"paper target: {', '.join(PAPER_TARGETS)}")
+    add_target_options(what)
     what.add_argument(
         "--paper-table2",
         action="store_true",
@@ -163,6 +176,8 @@ def add_simulate(subparsers) -> None:
     p.add_argument("--solver", choices=SOLVERS, default=SimulationSettings.solver)
     p.add_argument("--model", choices=MODELS, default=SimulationSettings.model)
     add_nodes_per_cell(p)
+    add_rod_options(p)
+    add_iteration_budget(p)
     p.add_argument(
         "--final-angle",
         choices=FINAL_ANGLE_READINGS,

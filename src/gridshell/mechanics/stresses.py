@@ -21,6 +21,11 @@ the linear interaction of axial force and bending (eq. 6.17; for compression eq.
 the axial term, which the linear form bounds from above) and the torsion check
 tau <= k_shape f_v (eq. 6.14) with k_shape = 1 (conservative). Without a shear strength the
 shear check is skipped; without a bending strength no utilisation is computed.
+
+A lower bound before any simulation (:func:`least_utilisation`): a rod lying on a surface bends
+at least by the surface's normal curvature in its direction, whose magnitude is at least
+min(|k1|, |k2|) where the surface is elliptic (K > 0). The least such value over the target
+bends every rod of a shape that fits it, so the fibre stress is at least E c_min k_min.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ import numpy as np
 from gridshell.mechanics.energies.frames import HAIRPIN_FLOOR
 from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.section import Section
+from gridshell.surfaces.targets import Target
 
 
 def curvature_binormals(x: np.ndarray, stencils: np.ndarray) -> np.ndarray:
@@ -132,3 +138,35 @@ def rod_stresses(
         rod_edge = np.array([e[np.argmax(u[e])] for e in rod_edges], dtype=np.int64)
         rod_u = u[rod_edge]
     return RodStresses(axial, bending, shear, curvature, u, rod_u, rod_edge, min_radius)
+
+
+def least_curvature(target: Target, samples: int = 24, rim: float = 0.95) -> float:
+    """Least min(|k1|, |k2|) (1/m) over the target's elliptic points (0 where it is saddle
+    shaped or flat somewhere), on a polar grid out to ``rim`` of the boundary; principal
+    curvatures of the graph z = f(x, y), second derivatives by central differences of the
+    symbolic slopes."""
+    r, t = np.meshgrid(np.linspace(0, rim, samples), np.linspace(0, 2 * np.pi, 2 * samples))
+    x, y = (target.a * r * np.cos(t)).ravel(), (target.b * r * np.sin(t)).ravel()
+    step = 1e-6 * max(target.a, target.b)
+    p, q = target.height_gradient(x, y)
+    xp, yp = target.height_gradient(x + step, y)
+    xm, ym = target.height_gradient(x - step, y)
+    xq, yq = target.height_gradient(x, y + step)
+    xn, yn = target.height_gradient(x, y - step)
+    fxx, fxy, fyy = (xp - xm) / (2 * step), (yp - ym + xq - xn) / (4 * step), (yq - yn) / (2 * step)
+    w = np.sqrt(1 + p**2 + q**2)
+    first = (1 + p**2) * (1 + q**2) - (p * q) ** 2
+    gauss = (fxx * fyy - fxy**2) / (w**2 * first)
+    mean = ((1 + q**2) * fxx - 2 * p * q * fxy + (1 + p**2) * fyy) / (2 * w * first)
+    if not np.all(np.isfinite(gauss)) or gauss.min() <= 0:
+        return 0.0
+    return float(np.min(np.abs(mean) - np.sqrt(np.maximum(mean**2 - gauss, 0.0))))
+
+
+def least_utilisation(section: Section, target: Target) -> float:
+    """Lower bound of the largest utilisation of any design that fits ``target`` (module
+    docstring): E c_min k_min / f_m (0 without a bending strength)."""
+    if not section.has_strength:
+        return 0.0
+    stress = section.youngs_modulus * min(section.fibre_distances) * least_curvature(target)
+    return stress / section.bending_strength

@@ -16,12 +16,16 @@ from dataclasses import dataclass
 from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.genes import rods_per_direction
 from gridshell.io import to_json
+from gridshell.mechanics.presets import rod_section
+from gridshell.mechanics.section import Section
+from gridshell.mechanics.stresses import least_curvature, least_utilisation
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.refine import RefineSettings
 from gridshell.optimize.run_settings import OPTIMIZERS
 from gridshell.simulation import SimulationSettings
+from gridshell.solvers.static import StaticSettings
 from gridshell.surfaces import PAPER_TARGETS, Target, paper_target, target_from_config
 
 
@@ -100,17 +104,23 @@ def runs(config: Mapping) -> list[Run]:
 
 
 def fitness_settings(search_config: Mapping) -> FitnessSettings:
-    """Fitness checks and search-fidelity simulation from ``search.fitness``."""
+    """Fitness checks and search-fidelity simulation from ``search.fitness`` (its ``rod``:
+    :func:`gridshell.mechanics.presets.rod_section`)."""
     f = search_config["fitness"]
     return FitnessSettings(
         strain_limit=f["strain_limit"],
         require_stable=f["require_stable"],
         constraints=ConstraintSettings(radius_bounds=tuple(f["radius_bounds"])),
-        simulation=SimulationSettings(nodes_per_cell=f["nodes_per_cell"]),
+        simulation=SimulationSettings(
+            nodes_per_cell=f["nodes_per_cell"],
+            section=rod_section(f["rod"]),
+            static=StaticSettings(max_total_iterations=f["max_total_iterations"]),
+        ),
         final_angle_reading=f["final_angle_reading"],
         graded=f["graded"],
         shape_penalty_weight=f["shape_penalty_weight"],
         measure=f["measure"],
+        utilisation_limit=f["utilisation_limit"],
     )
 
 
@@ -126,14 +136,17 @@ def refine_settings(search_config: Mapping) -> RefineSettings:
     return RefineSettings(**search_config["refinement"])
 
 
-def reference_settings(config: Mapping) -> SimulationSettings:
-    """Settings of the forward re-simulation of the final designs (``config["reference"]``)."""
+def reference_settings(config: Mapping, section: Section | None = None) -> SimulationSettings:
+    """Settings of the forward re-simulation of the final designs (``config["reference"]``)
+    for rods of ``section`` (that of the run's search; default the paper's rod)."""
     r = config["reference"]
     return SimulationSettings(
         solver=r["solver"],
         nodes_per_cell=r["nodes_per_cell"],
         snapshots=tuple(float(s) for s in r["snapshots"]),
         smallest_eigenvalue=r["eigenvalue"],
+        section=section or Section(),
+        static=StaticSettings(max_total_iterations=r["max_total_iterations"]),
     )
 
 
@@ -143,6 +156,21 @@ def _checked(key: str, build, *args):
         return build(*args)
     except (ValueError, TypeError, KeyError) as exc:
         raise ConfigError(f"config key {key}: {exc}") from None
+
+
+def _check_rod_carries_target(key: str, fitness: FitnessSettings, t: Target) -> None:
+    """With a utilisation limit: refuse a rod that no shape fitting ``t`` can leave within it
+    (:func:`gridshell.mechanics.stresses.least_utilisation`)."""
+    limit, section = fitness.utilisation_limit, fitness.simulation.section
+    if limit is None:
+        return
+    bound = least_utilisation(section, t)
+    if bound > limit:
+        raise ConfigError(
+            f"config key {key}: the rod ({section.describe()}) cannot carry the bending of "
+            f"target {t.name!r}: every rod on it bends to at least {least_curvature(t):.3g} /m, "
+            f"so its utilisation is at least {bound:.3g}, above utilisation_limit {limit:g}"
+        )
 
 
 def check_config(config: Mapping) -> None:
@@ -183,7 +211,8 @@ def check_config(config: Mapping) -> None:
                 else "search"
             )
             where = f"{where} ({rods} rods)"
-            _checked(f"{where}.fitness", fitness_settings, s)
+            fitness = _checked(f"{where}.fitness", fitness_settings, s)
+            _check_rod_carries_target(f"{where}.fitness.rod", fitness, target(config, name))
             _checked(f"{where}.ga", ga_settings, s)
             _checked(f"{where}.cmaes", cmaes_settings, s)
             _checked(f"{where}.refinement", refine_settings, s)

@@ -91,7 +91,7 @@ def _checked_simulation(design: Design, config: Mapping, name: str) -> xr.Datase
     """``design`` simulated at reference fidelity; attribute ``fitness_check`` holds the
     verdict of the search's Fig. 8 checks at that fidelity."""
     fitness = fitness_settings(search(config, name, 2 * design.n))
-    settings = reference_settings(config)
+    settings = reference_settings(config, fitness.simulation.section)
     result = simulate(design, settings)
     ds = simulation_dataset(result, design, settings)
     ds.attrs["fitness_check"] = _verdict(design, result, replace(fitness, simulation=settings))

@@ -1,7 +1,7 @@
 """Target surfaces: the paper's four shapes (eqs. 1-4) and user height fields from a formula."""
 
 from gridshell.surfaces.formula import FormulaError, HeightFormula, parse_height_formula
-from gridshell.surfaces.from_config import formula_target, target_from_config
+from gridshell.surfaces.from_config import formula_target, target_from_config, target_from_file
 from gridshell.surfaces.targets import KINDS, PAPER_TARGETS, Target, paper_target
 
 __all__ = [
@@ -14,4 +14,5 @@ __all__ = [
     "paper_target",
     "parse_height_formula",
     "target_from_config",
+    "target_from_file",
 ]

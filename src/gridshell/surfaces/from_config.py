@@ -3,12 +3,17 @@
 The workflow's config names each target either by a paper kind, with
 optional parameter overrides, or by a formula z = f(x, y) in x and y over
 semi-axes a, b.  Keys are checked here so that a typo is reported with the
-keys allowed instead of being ignored.  Lengths are in metres.
+keys allowed instead of being ignored.  Lengths are in metres.  A target file
+(:func:`target_from_file`, the CLI's ``--target-file``) holds the same
+``surface`` mapping in YAML or JSON.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from pathlib import Path
+
+import yaml
 
 from gridshell.surfaces.targets import (
     BUILTIN_FORMULAS,
@@ -70,3 +75,31 @@ def _formula_from_config(name: str, spec: Mapping) -> Target:
             f"(expected: {', '.join(_FORMULA_KEYS)})"
         )
     return formula_target(name, spec["formula"], spec["a"], spec["b"])
+
+
+def target_from_file(path) -> Target:
+    """The target of a YAML or JSON file ``{surface: <as targets.<name>.surface in the config>,
+    name: <optional, default the file's stem>}``; ValueError naming the file and the key."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"target file {str(path)!r} does not exist")
+    try:
+        spec = yaml.safe_load(path.read_text(encoding="utf-8"))  # JSON is YAML
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        detail = " ".join(str(exc).split())  # the parser's message spans lines
+        raise ValueError(f"target file {str(path)!r}: not YAML or JSON: {detail}") from None
+    if not isinstance(spec, Mapping) or not isinstance(spec.get("surface"), Mapping):
+        raise ValueError(
+            f"target file {str(path)!r}: needs a 'surface' mapping, as targets.<name>.surface "
+            'in the config (e.g. surface: {formula: "0.3*(1 - x**2 - y**2)", a: 1, b: 1})'
+        )
+    unknown = sorted(set(spec) - {"surface", "name"})
+    if unknown:
+        raise ValueError(
+            f"target file {str(path)!r}: unknown keys {unknown} (allowed: surface, name)"
+        )
+    name = str(spec.get("name", path.stem))
+    try:
+        return target_from_config(name, spec["surface"])
+    except ValueError as exc:
+        raise ValueError(f"target file {str(path)!r}, key surface: {exc}") from None
