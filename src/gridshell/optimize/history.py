@@ -235,9 +235,11 @@ def final_variables(
     optimizer_fitness: float,
     n_simulations: int,
     refinement=None,
+    certification=None,
 ) -> dict:
     """Variables describing the end of a run (``refinement``: a
-    :class:`~gridshell.optimize.refine.RefineOutcome` or None)."""
+    :class:`~gridshell.optimize.refine.RefineOutcome` or None; ``certification``: a
+    :class:`~gridshell.optimize.certify.CertifyOutcome` or None)."""
     units = fitness_units(target_kind)
     gene_kw = {"gene_units": " ".join(gene_units(gene_names))}
     out = {
@@ -303,4 +305,40 @@ def final_variables(
                 (), r.cost_end, "m3", "least-squares cost at the end", message=r.message
             ),
         }
+    if certification is not None:
+        out |= _certification_variables(certification, units, gene_kw)
     return out
+
+
+def _certification_variables(c, units: str, gene_kw: dict) -> dict:
+    """Every evaluation of the certification at the reference resolution, and its cost."""
+    dims = ("certify_evaluation", "gene")
+    return {
+        "certify_genes": cf_variable(
+            dims, c.evaluated_genes, "mixed", "chromosome simulated at the reference", **gene_kw
+        ),
+        "certify_fitness": cf_variable(
+            "certify_evaluation",
+            c.evaluated_fitness,
+            units,
+            "eq. (22) at the reference resolution (+inf: infeasible there)",
+        ),
+        "certify_reason": cf_variable(
+            "certify_evaluation",
+            np.array(c.evaluated_reasons, dtype=str),
+            "1",
+            "verdict at the reference resolution",
+        ),
+        "certify_candidates": cf_variable(
+            (), np.int64(c.n_candidates), "1", "leading evaluations that were search designs"
+        ),
+        "certify_nodes_per_cell": cf_variable(
+            (), np.int64(c.nodes_per_cell), "1", "edges per grid cell of the reference"
+        ),
+        "certify_simulations": cf_variable(
+            (), np.int64(c.n_simulations), "1", "forward simulations of the certification"
+        ),
+        "certify_time": cf_variable(
+            (), float(c.simulation_time), "s", "wall time of the certification"
+        ),
+    }

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gridshell.optimize.certify import CertifyOutcome
 from gridshell.optimize.refine import RefineOutcome
 
 
@@ -29,8 +30,12 @@ class DesignOutcome:
     """Result of :func:`run_design`.
 
     ``genes``/``fitness``/``reason``: the final design (refined when the refinement was
-    accepted); ``optimizer_*``: the optimiser's best; ``n_simulations``: all forward simulations
-    (search, refinement, final re-simulation), ``optimizer_simulations`` those of the search;
+    accepted; with certification, the certified design and its fitness and verdict at the
+    reference resolution); ``optimizer_*``: the optimiser's best; ``n_simulations``: all
+    forward simulations (search, refinement, certification, final re-simulation),
+    ``optimizer_simulations`` those of the search; ``reference_equivalent``: the simulation
+    time of the whole run in simulations of the reference resolution (the certification's
+    mean; None without certification);
     ``wall_time`` (s) over all sessions of the run; ``resumed_generations``: generations read
     from an existing history (0 for a fresh run).
     """
@@ -50,6 +55,8 @@ class DesignOutcome:
     refinement: RefineOutcome | None
     history_path: Path | None
     best_path: Path | None
+    certification: CertifyOutcome | None = None
+    reference_equivalent: float | None = None
 
     @property
     def refined_fitness(self) -> float | None:
@@ -80,6 +87,13 @@ def design_summary(outcome: DesignOutcome) -> list[str]:
         lines.append(
             f"refinement: {refined.candidate_fitness:.5g}, {verdict}, "
             f"{refined.n_simulations} simulations"
+        )
+    certified = outcome.certification
+    if certified is not None:
+        lines.append(
+            f"certified at {certified.nodes_per_cell} edges per cell: "
+            f"{certified.fitness:.5g} ({certified.reason}), {certified.n_simulations} "
+            f"simulations; the run cost {outcome.reference_equivalent:.0f} reference simulations"
         )
     lines += [
         "genes: "

@@ -30,6 +30,7 @@ from gridshell.design.design import Design
 from gridshell.design.genes import check_rods_per_direction, gene_names
 from gridshell.design.initial_guess import initial_genes
 from gridshell.io import simulation_dataset, to_json, write_dataset
+from gridshell.optimize.certify import CertifyOutcome, CertifySettings, certify
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessEvaluator, FitnessSettings
 from gridshell.optimize.ga import GASettings
@@ -155,6 +156,19 @@ def _final_design(session: _Session, lower, upper, refine_settings: RefineSettin
     return outcome.genes, outcome
 
 
+def _certified(session: _Session, genes, lower, upper, settings: CertifySettings | None):
+    """The certification of the search (its history and, first, ``genes``) at the reference
+    resolution, or None when not asked for or nothing feasible was found."""
+    if settings is None or not np.isfinite(session.history.best()[0]):
+        return None
+    records = session.history.records
+    evaluated = np.concatenate([genes[None, :], *(r.genes for r in records)])
+    fitness, _, _ = session.evaluator.evaluate(genes[None, :])  # cached: no simulation
+    values = np.concatenate([fitness, *(r.fitness for r in records)])
+    ev = session.evaluator
+    return certify(ev.target, ev.n, evaluated, values, ev.settings, lower, upper, settings)
+
+
 def run_design(
     target: Target,
     n: int,
@@ -169,6 +183,7 @@ def run_design(
     progress: Callable[[GenerationReport], None] | None = None,
     overwrite: bool = False,
     refine_settings: RefineSettings | None = None,
+    certify_settings: CertifySettings | None = None,
 ) -> DesignOutcome:
     """Inverse design of ``target`` with ``n`` rods per direction (see the module docstring).
 
@@ -199,6 +214,11 @@ def run_design(
         raised there stops the run, which can be resumed.
     overwrite : bool
         Replace a history of another configuration instead of refusing it.
+    certify_settings : CertifySettings, optional
+        Choose and polish the final design at the reference resolution
+        (:mod:`gridshell.optimize.certify`); the outcome's fitness and verdict are then those
+        at the reference, and the design's dataset is simulated there. Not part of the
+        configuration a resumed run must match.
 
     Returns
     -------
@@ -270,8 +290,23 @@ def run_design(
             session, lower, upper, (refine_settings or RefineSettings()) if refine else None
         )
         fitness, reasons, _ = evaluator.evaluate(genes[None, :])  # cached: no simulation
+        certification = _certified(session, genes, lower, upper, certify_settings)
+    if certification is not None:
+        genes, fitness, reasons = (
+            certification.genes,
+            [certification.fitness],
+            [certification.reason],
+        )
     return _finish(
-        session, genes, float(fitness[0]), reasons[0], refinement, search_sims, len(records)
+        session,
+        genes,
+        float(fitness[0]),
+        reasons[0],
+        refinement,
+        search_sims,
+        len(records),
+        certification,
+        certify_settings,
     )
 
 
@@ -283,12 +318,22 @@ def _finish(
     refinement: RefineOutcome | None,
     search_sims: int,
     resumed: int,
+    certification: CertifyOutcome | None,
+    certify_settings: CertifySettings | None,
 ) -> DesignOutcome:
-    """Re-simulate the final design, write the final history and best dataset, summarise."""
+    """Re-simulate the final design (at the reference resolution when certified), write the
+    final history and best dataset, summarise."""
     ev = session.evaluator
     design = Design(ev.target, ev.n, genes, ev.settings.final_angle_reading)
-    result = simulate(design, ev.settings.simulation)
+    simulation = certify_settings.simulation if certification else ev.settings.simulation
+    result = simulate(design, simulation)
     total = search_sims + (refinement.n_simulations if refinement else 0) + 1
+    equivalent = None
+    if certification is not None:
+        total += certification.n_simulations
+        per_reference = certification.simulation_time / max(certification.n_simulations, 1)
+        search_time = session.elapsed - certification.simulation_time
+        equivalent = search_time / per_reference + certification.n_simulations
     best_f, best_g = session.history.best()
     out = session.out
     if out is not None:
@@ -302,9 +347,10 @@ def _finish(
             best_f,
             total,
             refinement,
+            certification,
         )
         session.history.write(out, session.state(), final)
-        ds = simulation_dataset(result, design, ev.settings.simulation)
+        ds = simulation_dataset(result, design, simulation)
         ds.attrs |= {
             "design_history": Path(out).name,
             "final_reason": reason,
@@ -327,4 +373,6 @@ def _finish(
         refinement=refinement,
         history_path=Path(out) if out is not None else None,
         best_path=best_path(out) if out is not None else None,
+        certification=certification,
+        reference_equivalent=equivalent,
     )

@@ -1,0 +1,279 @@
+"""The final phase of a design run: choose and polish the design where it is reported.
+
+The search explores at a cheap resolution (``FitnessSettings.simulation``, e.g. 4 edges per
+cell), whose discretisation errs: its optimum can sit exactly where the coarse model
+underestimates the strain or the fitness, and fail the checks at the reference resolution
+the tables quote. Certification therefore judges and polishes at the reference resolution
+(``CertifySettings.simulation``, by default a nested solve: the search resolution's
+continuation, finished at the reference resolution, :mod:`gridshell.simulation.nested`):
+
+1. **Candidates.** The ``candidates`` best distinct feasible designs of the search are
+   evaluated at the reference resolution with every check of the search (Fig. 8: GC1-GC7,
+   reachability, converged, stable, strain limit).
+2. **Local phase.** SLSQP (scipy) from the best valid candidate (or, when none is valid, the
+   one nearest to validity by the graded value of :mod:`gridshell.optimize.evaluation`), on
+   the genes scaled to their bounds: it minimises the search's eq. (22) measure subject to the
+   KS aggregate of the axial strains <= the strain limit (a smooth upper bound of the largest
+   strain, :func:`gridshell.simulation.sensitivity.strain_ks`) and the lowest free node >= 0
+   (GC7), all with the exact gradients of the equilibrium
+   (:mod:`gridshell.simulation.sensitivity`). Each point is a fresh reference simulation, the
+   same protocol the final re-simulation repeats. A point where the gradients do not exist
+   (GC1-GC6 or reachability fail, no stable equilibrium, a topology change of the network)
+   scores ten times the last objective, so the line search steps back from it.
+3. **Answer.** The best valid design of all reference evaluations, preferring those without a
+   rod loop (:attr:`gridshell.simulation.shape_fit.ShapeFit.loop`). When there is none, the
+   search's best design is kept and the reason says why it fails at the reference resolution.
+
+Every reference evaluation is recorded (genes, fitness, reason), and its simulation time, so
+the run can report its cost in simulations of the reference resolution.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.optimize import minimize
+
+from gridshell.design.design import Design
+from gridshell.design.layout_derivatives import TopologyChangeError
+from gridshell.optimize.evaluation import (
+    OK,
+    FitnessSettings,
+    check_design,
+    check_result,
+)
+from gridshell.simulation import (
+    SimulationSettings,
+    equilibrium_sensitivity,
+    output_gradients,
+    simulate,
+)
+
+logger = logging.getLogger(__name__)
+
+
+#: Height (m) that counts as one unit of the GC7 constraint (SLSQP wants scaled constraints).
+GROUND_SCALE = 0.01
+
+
+@dataclass(frozen=True)
+class CertifySettings:
+    """The reference resolution and the effort spent there.
+
+    ``simulation``: forward-simulation settings of the reference resolution (the pipeline passes
+    those of ``config["reference"]``, so the final re-simulation repeats them exactly);
+    ``candidates``: best distinct feasible search designs evaluated there; ``max_iterations``:
+    SLSQP iterations of the local phase (0: candidates only); ``tolerance``: its ``ftol``.
+    """
+
+    simulation: SimulationSettings = field(
+        default_factory=lambda: SimulationSettings(nodes_per_cell=32, coarse_nodes_per_cell=4)
+    )
+    candidates: int = 4
+    max_iterations: int = 30
+    tolerance: float = 1e-7
+
+    def __post_init__(self):
+        for name, least in (("candidates", 1), ("max_iterations", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ValueError(f"certify {name} must be an integer >= {least}, got {value!r}")
+        if not (np.isfinite(self.tolerance) and 0 < self.tolerance < 1):
+            raise ValueError(f"certify tolerance must lie in (0, 1), got {self.tolerance!r}")
+
+
+@dataclass(frozen=True)
+class CertifyOutcome:
+    """The certified design and every evaluation at the reference resolution.
+
+    ``genes``/``fitness``/``reason``: the answer (``reason`` "ok" when valid there);
+    ``evaluated_genes (k, d)``, ``evaluated_fitness (k,)`` (+inf when invalid),
+    ``evaluated_reasons``: all reference evaluations in order (candidates first);
+    ``n_candidates``: how many of them were search candidates; ``n_simulations``: forward
+    simulations run; ``simulation_time``: their wall time (s); ``nodes_per_cell``: the
+    reference resolution.
+    """
+
+    genes: np.ndarray
+    fitness: float
+    reason: str
+    evaluated_genes: np.ndarray
+    evaluated_fitness: np.ndarray
+    evaluated_reasons: tuple[str, ...]
+    n_candidates: int
+    n_simulations: int
+    simulation_time: float
+    nodes_per_cell: int
+
+    @property
+    def valid(self) -> bool:
+        return self.reason == OK
+
+
+def distinct_best(genes: np.ndarray, fitness: np.ndarray, k: int) -> np.ndarray:
+    """The ``k`` lowest-fitness distinct feasible rows of ``genes`` (best first)."""
+    order = np.argsort(fitness, kind="stable")
+    chosen: list[np.ndarray] = []
+    for i in order:
+        if not np.isfinite(fitness[i]) or len(chosen) == k:
+            break
+        if not any(np.array_equal(genes[i], c) for c in chosen):
+            chosen.append(genes[i])
+    return np.array(chosen)
+
+
+class _ReferencePoints:
+    """Reference simulations of scaled genes ``u`` (cached), with the measure, its constraints
+    and their gradients for SLSQP; every simulated point is recorded (genes, fitness or +inf,
+    reason, graded value, rod loop). A design that fails GC1-GC6 or reachability is not
+    simulated and not recorded."""
+
+    def __init__(self, target, n: int, settings: FitnessSettings, lower, upper):
+        self.target, self.n, self.settings = target, n, settings
+        self.lower, self.span = lower, upper - lower
+        self.cache: dict[bytes, tuple | None] = {}
+        self.rows: list[np.ndarray] = []
+        self.values: list[float] = []
+        self.reasons: list[str] = []
+        self.graded: list[float] = []
+        self.loops: list[bool] = []
+        self.last = 1.0
+        self.n_simulations = 0
+
+    def __call__(self, u: np.ndarray):
+        key = np.asarray(u, dtype=float).tobytes()
+        if key not in self.cache:
+            self.cache[key] = self._evaluate(np.asarray(u, dtype=float))
+        return self.cache[key]
+
+    def _evaluate(self, u: np.ndarray):
+        genes = self.lower + np.clip(u, 0.0, 1.0) * self.span
+        design = Design(self.target, self.n, genes, self.settings.final_angle_reading)
+        if check_design(design, self.settings) is not None:
+            return None  # GC1-GC6 or reachability: no simulation
+        result = simulate(design, self.settings.simulation)
+        self.n_simulations += 1
+        verdict = check_result(result, self.settings)
+        self.rows.append(genes)
+        self.values.append(verdict.fitness)
+        self.reasons.append(verdict.reason)
+        self.graded.append(verdict.graded)
+        self.loops.append(bool(result.converged and result.fit.loop))
+        if not (result.converged and result.stability.stable):
+            return None
+        try:
+            gradients = output_gradients(
+                equilibrium_sensitivity(design, self.settings.simulation, result), self.target
+            )
+        except (TopologyChangeError, ValueError) as exc:
+            logger.debug("no sensitivities at a reference point: %s", exc)
+            return None
+        return gradients
+
+    def objective(self, u):
+        g = self(u)
+        if g is None:
+            return 10.0 * self.last
+        station = self.settings.measure == "station"
+        self.last = g.station_fitness if station else g.fitness
+        return self.last
+
+    def objective_gradient(self, u):
+        g = self(u)
+        if g is None:
+            return np.zeros_like(u)
+        station = self.settings.measure == "station"
+        return (g.d_station_fitness if station else g.d_fitness) * self.span
+
+    def constraints(self, u):
+        g, limit = self(u), self.settings.strain_limit
+        if g is None:
+            return -np.ones(2)
+        return np.array([(limit - g.strain_ks) / limit, g.z_min / GROUND_SCALE])
+
+    def constraint_gradients(self, u):
+        g, limit = self(u), self.settings.strain_limit
+        if g is None:
+            return np.zeros((2, len(u)))
+        return np.array([-g.d_strain_ks * self.span / limit, g.d_z_min * self.span / GROUND_SCALE])
+
+
+def certify(
+    target,
+    n: int,
+    search_genes: np.ndarray,
+    search_fitness: np.ndarray,
+    fitness_settings: FitnessSettings,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    settings: CertifySettings,
+) -> CertifyOutcome:
+    """Certify a search (all its evaluated ``search_genes`` (k, d) and ``search_fitness`` (k,),
+    +inf infeasible) at the reference resolution; see the module docstring."""
+    reference = replace(fitness_settings, simulation=settings.simulation)
+    candidates = distinct_best(search_genes, search_fitness, settings.candidates)
+    if len(candidates) == 0:
+        raise ValueError("certify needs at least one feasible design of the search")
+    started = time.perf_counter()
+    points = _ReferencePoints(target, n, reference, lower, upper)
+    scaled = (candidates - lower) / (upper - lower)
+    for u in scaled:
+        points(u)
+    if settings.max_iterations > 0 and points.rows:
+        ranking = np.where(np.isfinite(points.values), points.values, points.graded)
+        start = points.rows[int(np.argmin(ranking))]
+        minimize(
+            points.objective,
+            (start - lower) / (upper - lower),
+            jac=points.objective_gradient,
+            method="SLSQP",
+            bounds=[(0.0, 1.0)] * len(candidates[0]),
+            constraints=[
+                {
+                    "type": "ineq",
+                    "fun": points.constraints,
+                    "jac": points.constraint_gradients,
+                }
+            ],
+            options={"maxiter": settings.max_iterations, "ftol": settings.tolerance},
+        )
+    genes, fitness = np.array(points.rows), np.array(points.values, dtype=float)
+    reasons = points.reasons
+    answer = _answer(fitness, points.loops)
+    if answer is None:
+        why = reasons[0] if reasons else "GC1-GC6 or reachability fail"
+        answer_genes, answer_fitness, answer_reason = candidates[0], float("inf"), why
+    else:
+        answer_genes, answer_fitness, answer_reason = genes[answer], float(fitness[answer]), OK
+    logger.info(
+        "certified at %d edges per cell: %s (fitness %.5g) after %d reference evaluations",
+        settings.simulation.nodes_per_cell,
+        answer_reason,
+        answer_fitness,
+        len(fitness),
+    )
+    return CertifyOutcome(
+        genes=np.array(answer_genes),
+        fitness=answer_fitness,
+        reason=answer_reason,
+        evaluated_genes=genes,
+        evaluated_fitness=fitness,
+        evaluated_reasons=tuple(reasons),
+        n_candidates=len(candidates),
+        n_simulations=points.n_simulations,
+        simulation_time=time.perf_counter() - started,
+        nodes_per_cell=settings.simulation.nodes_per_cell,
+    )
+
+
+def _answer(fitness: np.ndarray, loops: list[bool]) -> int | None:
+    """Index of the best valid evaluation, those without a rod loop first; None if none."""
+    valid = np.isfinite(fitness)
+    if not valid.any():
+        return None
+    clean = valid & ~np.array(loops)
+    pool = clean if clean.any() else valid
+    return int(np.flatnonzero(pool)[np.argmin(fitness[pool])])

@@ -1,0 +1,92 @@
+"""Certification at the reference resolution: candidates, the SLSQP phase with exact
+gradients, the recorded evaluations, and a run whose final design is valid where it is
+reported."""
+
+import numpy as np
+import pytest
+
+from gridshell.design.design import Design, paper_design
+from gridshell.io import read_dataset
+from gridshell.optimize.certify import CertifySettings, certify, distinct_best
+from gridshell.optimize.cmaes import CMAESSettings
+from gridshell.optimize.evaluation import OK, FitnessSettings, check_result
+from gridshell.optimize.run import run_design
+from gridshell.optimize.run_settings import gene_bounds
+from gridshell.simulation import SimulationSettings, simulate
+
+SEARCH = FitnessSettings(simulation=SimulationSettings(nodes_per_cell=2))
+REFERENCE = SimulationSettings(nodes_per_cell=8, coarse_nodes_per_cell=2)
+TABLE2 = paper_design("hemisphere")
+
+
+def test_distinct_best_skips_repeats_and_infeasible():
+    genes = np.array([[1.0, 2.0], [0.0, 0.0], [1.0, 2.0], [3.0, 3.0], [4.0, 4.0]])
+    fitness = np.array([0.2, np.inf, 0.2, 0.1, 0.3])
+    np.testing.assert_array_equal(
+        distinct_best(genes, fitness, 3), [[3.0, 3.0], [1.0, 2.0], [4.0, 4.0]]
+    )
+    assert len(distinct_best(genes, np.full(5, np.inf), 3)) == 0
+
+
+@pytest.mark.parametrize(
+    "overrides, match",
+    [
+        ({"candidates": 0}, "candidates must be an integer >= 1"),
+        ({"max_iterations": -1}, "max_iterations must be an integer >= 0"),
+        ({"tolerance": 0.0}, "tolerance must lie in"),
+    ],
+)
+def test_bad_settings_are_named(overrides, match):
+    with pytest.raises(ValueError, match=match):
+        CertifySettings(**overrides)
+
+
+@pytest.fixture(scope="module")
+def certified():
+    """The Table 2 hemisphere and two perturbed copies as the 'search', certified at 8 edges
+    per cell (nested from 2)."""
+    lower, upper = gene_bounds(TABLE2.gene_names, SEARCH.constraints)
+    rng = np.random.default_rng(0)
+    genes = np.array([TABLE2.genes, *(TABLE2.genes + 0.01 * rng.standard_normal((2, 6)))])
+    fitness = np.array([0.003, 0.004, 0.005])
+    settings = CertifySettings(simulation=REFERENCE, candidates=2, max_iterations=6)
+    return certify(TABLE2.target, 5, genes, fitness, SEARCH, lower, upper, settings)
+
+
+def test_certified_design_is_valid_and_no_worse_than_the_candidates(certified):
+    assert certified.valid and certified.n_candidates == 2
+    assert len(certified.evaluated_genes) == certified.n_simulations
+    assert certified.fitness == certified.evaluated_fitness.min()
+    assert certified.fitness <= certified.evaluated_fitness[: certified.n_candidates].min()
+    design = Design(TABLE2.target, 5, certified.genes)
+    again = simulate(design, REFERENCE)  # the reference protocol, from scratch
+    verdict = check_result(again, FitnessSettings(simulation=REFERENCE))
+    assert verdict.reason == OK and verdict.fitness == certified.fitness
+
+
+def test_local_phase_improves_on_the_table2_design(certified):
+    """The paper's design is feasible but not optimal at the reference resolution: a few
+    SLSQP iterations with exact gradients lower its fitness."""
+    assert certified.fitness < 0.99 * certified.evaluated_fitness[0]
+
+
+def test_run_records_the_certification(tmp_path):
+    out = tmp_path / "design.nc"
+    outcome = run_design(
+        TABLE2.target,
+        5,
+        "cmaes",
+        seed=0,
+        out=out,
+        fitness_settings=SEARCH,
+        cmaes_settings=CMAESSettings(population_size=4, sigma0=0.02, max_evaluations=8),
+        certify_settings=CertifySettings(simulation=REFERENCE, candidates=2, max_iterations=2),
+    )
+    c = outcome.certification
+    assert outcome.fitness == c.fitness and outcome.reason == c.reason
+    assert outcome.n_simulations == outcome.optimizer_simulations + c.n_simulations + 1
+    assert outcome.reference_equivalent > c.n_simulations
+    history = read_dataset(out)
+    assert int(history.certify_nodes_per_cell) == 8
+    assert history.certify_fitness.size == c.n_simulations
+    np.testing.assert_array_equal(history.final_genes.values, c.genes)
