@@ -103,10 +103,11 @@ def test_strain_aggregate_and_lowest_node_match_resolved_equilibria(case):
         gene = case["design"].gene_names[i]
         fd_ks = _difference(pair, lambda r: strain_ks(r.strain, out.ks_rho)[0])
         assert _relative(fd_ks, out.d_strain_ks[i]) <= TOLERANCE, gene
-        fd_z = _difference(pair, lambda r: r.positions[free, 2].min())
-        assert _relative(fd_z, out.d_z_min[i]) <= TOLERANCE, gene
         fd_heights = _difference(pair, lambda r: r.positions[:, 2])
         assert _relative(fd_heights, out.d_heights[:, i]) <= TOLERANCE, gene
+        fd_z = _difference(pair, lambda r: r.positions[free, 2].min())
+        scale = np.abs(out.d_heights[:, i]).max()  # a height like the others, so their scale
+        assert abs(fd_z - out.d_z_min[i]) <= TOLERANCE * scale, gene
 
 
 def test_gradient_of_a_function_given_as_a_callable(case):
