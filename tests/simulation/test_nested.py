@@ -10,6 +10,7 @@ import pytest
 from gridshell.design.design import Design, paper_design
 from gridshell.design.initial_guess import initial_genes
 from gridshell.mechanics.network import gridshell_network
+from gridshell.mechanics.prolongation import prolongate
 from gridshell.mechanics.section import Section
 from gridshell.simulation import SimulationSettings, simulate, simulate_network
 from gridshell.surfaces import paper_target
@@ -74,6 +75,20 @@ def test_nested_result_records_what_was_done(hemisphere_nested):
     assert SimulationSettings().as_dict()["coarse_nodes_per_cell"] is None
 
 
+def test_nested_snapshots_are_the_coarse_ones_interpolated_and_the_fine_end():
+    design = paper_design("hemisphere")
+    wanted = (0.0, 0.2, 1.0)
+    coarse = simulate(design, SimulationSettings(nodes_per_cell=2, snapshots=wanted))
+    settings = SimulationSettings(nodes_per_cell=8, coarse_nodes_per_cell=2, snapshots=wanted)
+    nested = simulate(design, settings, coarse=coarse)
+    assert [s for s, _ in nested.snapshots] == list(wanted)
+    for (_, fine), (_, rough) in zip(nested.snapshots[:-1], coarse.snapshots, strict=False):
+        np.testing.assert_allclose(
+            fine, prolongate(coarse.network, rough, nested.network), atol=1e-12
+        )
+    np.testing.assert_array_equal(nested.snapshots[-1][1], nested.positions)
+
+
 def test_a_coarse_result_the_caller_has_is_reused(hemisphere_coarse, hemisphere_nested):
     settings = SimulationSettings(nodes_per_cell=16, coarse_nodes_per_cell=4)
     reused = simulate(paper_design("hemisphere"), settings, coarse=hemisphere_coarse)
@@ -109,7 +124,6 @@ def test_mismatched_coarse_results_are_rejected(hemisphere_coarse):
         ({"coarse_nodes_per_cell": True}, "integer >= 1"),
         ({"coarse_nodes_per_cell": 4}, "must be below nodes_per_cell"),
         ({"coarse_nodes_per_cell": 2, "solver": "dynamic"}, "static continuation"),
-        ({"coarse_nodes_per_cell": 2, "snapshots": (0.5,)}, "snapshots"),
     ],
 )
 def test_bad_nested_settings_are_named(overrides, match):

@@ -102,6 +102,20 @@ def nested_start(
     return model.with_prescribed(q, 1.0), selection, symmetry
 
 
+def nested_snapshots(
+    coarse: SimulationResult, network: RodNetwork, final: np.ndarray, wanted
+) -> list[tuple[float, np.ndarray]]:
+    """The buckling sequence of a nested solve on the fine ``network``: the coarse solve's
+    snapshots before full actuation, interpolated (figures only: they are coarse equilibria),
+    and the fine equilibrium ``final`` (m) at ``lambda = 1`` when ``wanted``."""
+    out = [
+        (float(s), prolongate(coarse.network, positions, network))
+        for s, positions in coarse.snapshots
+        if s < 1.0
+    ]
+    return out + ([(1.0, final.copy())] if 1.0 in [float(s) for s in wanted] else [])
+
+
 def fit_to_reduction(
     model, network: RodNetwork, positions: np.ndarray, symmetry: str, what: str
 ) -> tuple[np.ndarray, str]:

@@ -41,7 +41,8 @@ class SimulationSettings:
     ``coarse_nodes_per_cell`` (static solver only; None: plain solve) makes the solve nested:
     the biased continuation runs at that coarser resolution, its equilibrium is interpolated onto
     the ``nodes_per_cell`` network and finished there by Newton without bias (see
-    :mod:`gridshell.simulation.nested`).
+    :mod:`gridshell.simulation.nested`); its snapshots before full actuation are the coarse
+    ones, interpolated.
     """
 
     solver: SolverName = "static"
@@ -111,11 +112,6 @@ class SimulationSettings:
         if self.solver != "static":
             raise ValueError(
                 f"coarse_nodes_per_cell nests the static continuation; solver={self.solver!r}"
-            )
-        if self.snapshots:
-            raise ValueError(
-                "snapshots follow the continuation at nodes_per_cell; a nested solve "
-                "(coarse_nodes_per_cell) has none there"
             )
 
     @property

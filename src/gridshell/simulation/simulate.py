@@ -33,6 +33,7 @@ from gridshell.simulation.nested import (
     check_coarse,
     coarse_settings,
     fit_to_reduction,
+    nested_snapshots,
     nested_start,
 )
 from gridshell.simulation.settings import Imperfection, SimulationSettings
@@ -217,6 +218,10 @@ def simulate_network(
         outcome = solve_from_nearby(model, q_near, newton)
         if outcome.converged:
             selection = near
+            if not warm:
+                outcome.snapshots = nested_snapshots(
+                    coarse, network, model.positions(outcome.q), settings.snapshots
+                )
         else:  # fall back to the full protocol
             start_from = "the warm start" if warm else "the coarse equilibrium"
             selection += f"; Newton from {start_from} failed ({outcome.reason}): plain continuation"
