@@ -37,4 +37,4 @@ def test_a_failed_design_gets_a_reason_and_no_file(unconverged, hemisphere, tmp_
     assert json.loads((tmp_path / "status.json").read_text()) == [good, status]
     index = build_index([good, status])
     assert f"not built: {status['reason']}" in index
-    assert f"[{good['design']}.3dm]({good['design']}/{good['design']}.3dm)" in index
+    assert f"[.3dm]({good['design']}/{good['design']}.3dm)" in index

@@ -1,11 +1,15 @@
 """The Snakemake pipeline: lint, dry runs, the smoke study end to end, config errors."""
 
+import json
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
 import yaml
+
+from gridshell.build import design_file_names
 
 ROOT = Path(__file__).resolve().parents[2]
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
@@ -40,6 +44,9 @@ def test_dry_run_of_the_default_config():
         "tables",
         "solver_study",
         "accuracy_study",
+        "build_status",  # build_files follows from this checkpoint
+        "viewer",
+        "build_index",
     ):
         assert rule in run.stdout
 
@@ -72,6 +79,34 @@ def test_smoke_study_writes_every_figure_and_table(smoke):
     for name in ("solvers", "accuracy"):
         for ext in ("nc", "png", "pdf"):
             assert (results / "studies" / name / f"{name}.{ext}").stat().st_size > 0
+
+
+def test_smoke_study_writes_build_files_and_a_viewer_per_design(smoke):
+    results = smoke / "results"
+    statuses = json.loads((results / "build" / "status.json").read_text())
+    stems = ["hemisphere_10_cmaes_s0", "hemisphere_10_ga_s0", "dome_10_cmaes_s0"]
+    assert sorted(s["design"] for s in statuses) == sorted(stems)
+    assert any(s["buildable"] for s in statuses)
+    index = (results / "build" / "index.md").read_text()
+    for s in statuses:
+        stem = s["design"]
+        assert (results / "viewer" / f"{stem}.html").stat().st_size > 3_000_000
+        assert f"| {stem} " in index
+        files = [results / "build" / stem / name for name in design_file_names(stem)]
+        if s["buildable"]:
+            assert all(f.stat().st_size > 0 for f in files)
+            assert (results / "build" / stem / f"{stem}_snapshots" / "snapshot_000.vtu").exists()
+        else:
+            assert not any(f.exists() for f in files) and "did not converge" in index
+
+
+def test_the_report_holds_every_viewer(smoke):
+    run = snakemake("--configfile", SMOKE, "--directory", smoke, "--report", smoke / "report.zip")
+    assert run.returncode == 0, run.stderr[-2000:]
+    with zipfile.ZipFile(smoke / "report.zip") as report:
+        names = [Path(name).name for name in report.namelist()]
+    for stem in ("hemisphere_10_cmaes_s0", "hemisphere_10_ga_s0", "dome_10_cmaes_s0"):
+        assert f"{stem}.html" in names
 
 
 def test_rerun_after_success_does_nothing(smoke):

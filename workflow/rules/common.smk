@@ -1,5 +1,8 @@
 # Config checks and the lists of outputs derived from the config.
 
+import json
+
+from gridshell import build as gridshell_build
 from gridshell import pipeline
 from gridshell.io import to_json
 
@@ -96,9 +99,12 @@ def all_outputs():
         target=rod_study_targets(),
         ext=["png", "pdf"],
     )
+    viewers = expand(f"{RESULTS}/viewer/{{stem}}.html", stem=stems())
     return [
         *per_design,
         *studies,
+        *viewers,
+        f"{RESULTS}/build/index.md",
         *expand(f"{RESULTS}/figures/optimizers.{{ext}}", ext=["png", "pdf"]),
         *expand(
             f"{RESULTS}/tables/{{name}}.{{fmt}}",
@@ -115,4 +121,22 @@ def study_outputs():
         for name, mode in config["studies"].items()
         if mode != "none"
         for ext in ("nc", "png", "pdf")
+    ]
+
+
+def build_files_of_buildable_designs(wildcards):
+    """Build files of the final designs that converged (known once build_status ran)."""
+    with open(checkpoints.build_status.get().output[0]) as handle:
+        buildable = {s["design"] for s in json.load(handle) if s["buildable"]}
+    return [
+        path
+        for run in RUNS
+        if run.stem in buildable
+        for path in expand(
+            rules.build_files.output.files,
+            target=run.target,
+            rods=run.rods,
+            optimizer=run.optimizer,
+            seed=run.seed,
+        )
     ]

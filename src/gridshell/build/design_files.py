@@ -62,8 +62,11 @@ def build_index(statuses: list[dict]) -> str:
     """Markdown index of the build files: one line per design, its files or why none."""
     rows = []
     for s in statuses:
+        stem = s["design"]
         files = (
-            ", ".join(f"[{name}]({s['design']}/{name})" for name in design_file_names(s["design"]))
+            ", ".join(
+                f"[{name.removeprefix(stem)}]({stem}/{name})" for name in design_file_names(stem)
+            )
             if s["buildable"]
             else f"not built: {s['reason']}"
         )
