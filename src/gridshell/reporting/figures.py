@@ -22,6 +22,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
+from gridshell.reporting.figure_parts import (
+    box_3d,
+    converged,
+    draw_rods,
+    failed_panel,
+    failure_text,
+    snapshot_groups,
+    utilisation_bar,
+)
 from gridshell.surfaces import Target, target_from_config
 
 DPI = 200
@@ -83,24 +92,28 @@ def _surface_grid(target: Target, k: int = 41):
     return x, y, np.asarray(target.height(x, y), dtype=float)
 
 
-def _equal_3d(ax, points: np.ndarray) -> None:
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    ax.set_box_aspect(np.maximum(hi - lo, 1e-3))
-
-
-def _draw_shell(ax, ds: xr.Dataset, positions: np.ndarray, target: Target | None) -> None:
+def _draw_shell(
+    ax,
+    ds: xr.Dataset,
+    positions: np.ndarray,
+    target: Target | None,
+    coloured: bool = False,
+    z_range: tuple[float, float] | None = None,
+) -> None:
+    """Rods at ``positions`` (``coloured``: by utilisation), crossings, final boundary and the
+    translucent target; ``z_range`` shares the height axis between panels."""
     if target is not None:
         x, y, z = _surface_grid(target)
         ax.plot_surface(x, y, z, color=TARGET_COLOR, alpha=0.25, linewidth=0, shade=False)
-    for nodes in rod_nodes(ds):
-        p = positions[nodes]
-        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=ROD_COLOR, lw=1.2)
+    draw_rods(ax, ds, positions, ROD_COLOR, rod_nodes(ds), coloured)
     crossing = ds.is_crossing.values.astype(bool)
     ax.scatter(*positions[crossing].T, s=6, color="k", depthshade=False)
     boundary = _ellipse(*json.loads(ds.attrs["boundary_semi_axes"]))
     ax.plot(boundary[:, 0], boundary[:, 1], 0.0, color="0.4", lw=0.8, ls="--")
     ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
-    _equal_3d(ax, np.vstack([positions, np.column_stack([boundary, np.zeros(len(boundary))])]))
+    box_3d(
+        ax, np.vstack([positions, np.column_stack([boundary, np.zeros(len(boundary))])]), z_range
+    )
 
 
 def fitness_history(history: xr.Dataset, outs, initial: xr.Dataset | None = None) -> list[Path]:
@@ -187,13 +200,23 @@ def footprint(ds: xr.Dataset, outs) -> list[Path]:
 
 
 def shell(ds: xr.Dataset, outs) -> list[Path]:
-    """Figs. 10c-14c: the buckled gridshell over the translucent target surface."""
-    fig = plt.figure(figsize=(6, 4.5))
+    """Figs. 10c-14c: the buckled gridshell over the translucent target surface, its rods
+    coloured by utilisation where the dataset has it; a design that did not converge is a
+    panel that says so."""
+    fig = plt.figure(figsize=(6.5, 4.5))
     ax = fig.add_subplot(projection="3d")
-    _draw_shell(ax, ds, ds.positions.values, dataset_target(ds))
+    if not converged(ds):
+        failed_panel(ax, ds, fontsize=11)
+        ax.set_title(_title(ds))
+        return save_figure(fig, outs)
+    _draw_shell(ax, ds, ds.positions.values, dataset_target(ds), coloured=True)
+    utilisation_bar(fig, ax, ds)
+    rated = (
+        f"\nlargest utilisation {float(ds.max_utilisation):.3g}" if "max_utilisation" in ds else ""
+    )
     ax.set_title(
         f"{_title(ds)}: fitness {float(ds.fitness):.3g}, mean distance "
-        f"{1e3 * float(ds.mean_distance):.1f} mm"
+        f"{1e3 * float(ds.mean_distance):.1f} mm{rated}"
     )
     return save_figure(fig, outs)
 
@@ -223,7 +246,9 @@ def profiles(ds: xr.Dataset, outs) -> list[Path]:
         xy = (s, np.zeros_like(s)) if axis == 0 else (np.zeros_like(s), s)
         ax.plot(s, target.height(*xy), color=TARGET_COLOR, lw=2, label="target")
         nodes = central_rod(ds, axis)
-        if nodes is not None:
+        if not converged(ds):
+            ax.text(0, 0.5 * half, failure_text(ds, 60), ha="center", color="tab:red", fontsize=8)
+        elif nodes is not None:
             ax.plot(
                 pos[nodes, axis],
                 pos[nodes, 2],
@@ -248,18 +273,15 @@ def snapshots(ds: xr.Dataset, outs) -> list[Path]:
     if "snapshot_positions" not in ds:
         stages, label = [ds.positions.values], ["final"]
     else:
-        stages = list(ds.snapshot_positions.values)
-        unit = ds.snapshot_parameter.attrs["units"]
-        name = "lambda" if unit == "1" else "t"
-        label = [
-            f"{name} = {v:g}" + ("" if unit == "1" else " s") for v in ds.snapshot_parameter.values
-        ]
-    fig = plt.figure(figsize=(3.2 * len(stages), 3.2))
+        stages, label = zip(*snapshot_groups(ds), strict=True)
+    heights = np.concatenate([p[:, 2] for p in stages])
+    fig = plt.figure(figsize=(3.4 * len(stages), 3.4))
     for i, (p, text) in enumerate(zip(stages, label, strict=True)):
         ax = fig.add_subplot(1, len(stages), i + 1, projection="3d")
-        _draw_shell(ax, ds, p, None)
+        _draw_shell(ax, ds, p, None, z_range=(min(heights.min(), 0.0), heights.max()))
         ax.set_title(text, fontsize=9)
-    fig.suptitle(f"{_title(ds)}: buckling sequence")
+    status = "" if converged(ds) else "\n" + failure_text(ds, 90)
+    fig.suptitle(f"{_title(ds)}: buckling sequence{status}")
     return save_figure(fig, outs)
 
 
@@ -269,18 +291,22 @@ def rod_study(datasets: Sequence[xr.Dataset], outs, reported: dict | None = None
     whose re-simulation fails a check (its ``fitness_check`` attribute) is marked not valid."""
     datasets = sorted(datasets, key=lambda d: int(d.attrs["rods_per_direction"]))
     k = len(datasets)
-    fig = plt.figure(figsize=(3.3 * k, 6.5))
+    fig = plt.figure(figsize=(3.8 * k, 7.5))
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.04, top=0.9, wspace=0.45, hspace=0.3)
     for i, ds in enumerate(datasets):
         rods = 2 * int(ds.attrs["rods_per_direction"])
         ax = fig.add_subplot(2, k, i + 1)
         _draw_footprint(ax, ds, arrows=False)
         ax.set_title(f"{rods} rods", fontsize=9)
         ax3 = fig.add_subplot(2, k, k + i + 1, projection="3d")
+        if not converged(ds):
+            failed_panel(ax3, ds, fontsize=8)
+            continue
         _draw_shell(ax3, ds, ds.positions.values, dataset_target(ds))
         paper = "" if not reported or rods not in reported else f" (paper {reported[rods]})"
         check = ds.attrs.get("fitness_check", "ok")
         verdict = "" if check == "ok" else "\nnot valid: " + check.split(":")[0]
-        ax3.set_title(f"fitness {float(ds.fitness):.3g}{paper}{verdict}", fontsize=8)
+        ax3.set_title(f"fitness {float(ds.fitness):.3g}{paper}{verdict}", fontsize=8, pad=12)
     fig.suptitle(f"{datasets[0].attrs['target_name']}: rod-count study")
     return save_figure(fig, outs)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import xarray as xr
 
 
@@ -23,6 +24,28 @@ def _shape_lines(ds: xr.Dataset) -> list[str]:
     ]
 
 
+def _stress_lines(ds: xr.Dataset) -> list[str]:
+    """The rod, its largest stresses and utilisation (where the dataset has them)."""
+    if "edge_bending_stress" not in ds:
+        return []
+    radius = float(ds.rod_min_bending_radius.min())
+    line = (
+        f"rod: {ds.attrs.get('section_description', 'not recorded')}; largest stresses: "
+        f"bending {float(ds.edge_bending_stress.max()) / 1e6:.4g} MPa, axial "
+        f"{float(abs(ds.edge_axial_stress).max()) / 1e6:.4g} MPa, shear "
+        f"{float(ds.edge_shear_stress.max()) / 1e6:.4g} MPa; smallest bending radius "
+        f"{radius:.4g} m"
+    )
+    if "max_utilisation" not in ds:
+        return [line]
+    worst = int(np.argmax(ds.rod_max_utilisation.values))
+    return [
+        line,
+        f"utilisation: max {float(ds.max_utilisation):.4g} (rod {ds.rod_label.values[worst]}, "
+        f"edge {int(ds.rod_max_utilisation_edge[worst])})",
+    ]
+
+
 def result_summary(ds: xr.Dataset) -> str:
     """One-screen text summary of a simulation dataset."""
     a = ds.attrs
@@ -36,6 +59,7 @@ def result_summary(ds: xr.Dataset) -> str:
         f"residual {float(ds.residual):.3g} N",
         *_shape_lines(ds),
         f"max |axial strain|: {float(ds.max_abs_strain):.3g}",
+        *_stress_lines(ds),
         f"min z: {float(ds.z_min):.4g} m (GC7 {'ok' if int(ds.gc7_ok) else 'violated'})",
         f"stable: {stability}",
         f"branch selected by: {a.get('selection', 'not recorded')}",
