@@ -15,7 +15,7 @@ import gridshell as gs
 from gridshell.io import simulation_dataset
 from gridshell.mechanics.presets import rod_section
 from gridshell.reporting.figures import rod_nodes
-from gridshell.reporting.viewer import viewer_figure, write_viewer
+from gridshell.reporting.viewer import OVER_LIMIT, viewer_figure, write_viewer
 from gridshell.solvers.static import StaticSettings
 
 SNAPSHOTS = (0.0, 0.3, 1.0)
@@ -57,6 +57,11 @@ def test_the_shell_is_coloured_by_utilisation_when_the_dataset_has_it(with_utili
     np.testing.assert_allclose(shell.line.color[: len(first)], expected)
     np.testing.assert_allclose(shell.z[: len(first)], with_utilisation.positions.values[first, 2])
     assert f"max utilisation {util.max():.3g}" in fig.layout.title.text
+    # viridis up to utilisation 1, red beyond (this design is over the limit)
+    assert util.max() > 1 and shell.line.cmax == pytest.approx(util.max())
+    stops = [stop for stop, _ in shell.line.colorscale]
+    assert stops[10] == pytest.approx(1 / util.max()) and stops[-1] == 1.0
+    assert shell.line.colorscale[-1][1] == OVER_LIMIT[1]
 
 
 def test_without_utilisation_it_colours_by_distance_and_says_so(plain):

@@ -2,11 +2,11 @@
 embedded, so it works offline).
 
 Left: the deployed shell over the translucent target surface, its rods coloured by utilisation
-(the largest of each node's edges) when the dataset holds it, otherwise by the distance to the
-target, and the colour bar says which; a slider steps through the recorded buckling snapshots
-(drawn in one colour, since utilisation is known for the final state only). Right: the flat
-footprint with the final boundary. A result that did not converge shows the footprint and the
-target only, with the reason in the title. Lengths in m.
+(the largest of each node's edges; red above 1) when the dataset holds it, otherwise by the
+distance to the target, and the colour bar says which; a slider steps through the recorded
+buckling snapshots (drawn in one colour, since utilisation is known for the final state only).
+Right: the flat footprint with the final boundary. A result that did not converge shows the
+footprint and the target only, with the reason in the title. Lengths in m.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import plotly.colors as pcolors
 import plotly.graph_objects as go
 import xarray as xr
 from plotly.subplots import make_subplots
@@ -31,6 +32,7 @@ from gridshell.reporting.result_fields import (
 ROD_COLOUR = "#1f77b4"
 TARGET_COLOUR = "#ff7f0e"
 SNAPSHOT_COLOUR = "#555555"
+OVER_LIMIT = ("#d62728", "#67000d")  # utilisation just above 1, and the largest
 
 
 def _polylines(ds: xr.Dataset, positions: np.ndarray, values=None):
@@ -62,25 +64,27 @@ def _target_surface(ds: xr.Dataset, k: int = 40) -> go.Surface:
     )
 
 
-def _colouring(ds: xr.Dataset) -> tuple[np.ndarray, str, list[float] | None]:
-    """Per-node colour values, colour-bar title and range: utilisation, else distance."""
-    utilisation = edge_utilisation(ds)
-    if utilisation is not None:
-        return node_max(ds, utilisation), "utilisation<br>σ / f", [0.0, max(1.0, utilisation.max())]
-    return (
-        1e3 * node_distance(ds),
-        "distance to<br>target (mm)<br>(no utilisation<br>in dataset)",
-        None,
-    )
+def _utilisation_scale(top: float) -> list:
+    """Viridis from 0 to 1, red above 1 (over the limit), for a colour range [0, top]."""
+    edge = 1.0 / top
+    stops = [[edge * k / 10, c] for k, c in enumerate(pcolors.sample_colorscale("Viridis", 11))]
+    return stops if top == 1.0 else [*stops, [edge, OVER_LIMIT[0]], [1.0, OVER_LIMIT[1]]]
 
 
 def _shell_trace(ds: xr.Dataset) -> go.Scatter3d:
-    values, title, limits = _colouring(ds)
+    """The deployed rods coloured by utilisation (red above 1), else by distance to target."""
+    utilisation = edge_utilisation(ds)
+    if utilisation is None:
+        values = 1e3 * node_distance(ds)
+        title = "distance to<br>target (mm)<br>(no utilisation<br>in dataset)"
+        scale = {"colorscale": "Viridis"}
+    else:
+        values, top = node_max(ds, utilisation), max(1.0, float(utilisation.max()))
+        title = "utilisation<br>σ / f<br>(red: over 1)"
+        scale = {"colorscale": _utilisation_scale(top), "cmin": 0.0, "cmax": top}
     x, y, z, colour = _polylines(ds, ds.positions.values, values)
-    line = {"width": 6, "color": colour, "colorscale": "Viridis", "showscale": True}
+    line = {"width": 6, "color": colour, "showscale": True, **scale}
     line["colorbar"] = {"title": {"text": title}, "x": 0.5, "len": 0.8}
-    if limits is not None:
-        line |= {"cmin": limits[0], "cmax": limits[1]}
     return go.Scatter3d(x=x, y=y, z=z, mode="lines", line=line, name="deployed shell")
 
 
