@@ -1,11 +1,12 @@
 """Closest points on target patches: exact where known, else never worse than a dense sample."""
 
+import mpmath
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
 from gridshell.surfaces import formula_target
-from gridshell.surfaces.closest import closest_on_rim
+from gridshell.surfaces.closest import closest_on_rim, closest_on_semi_ellipsoid
 
 
 def _dense_surface(t, n=500):
@@ -80,3 +81,71 @@ def test_rim_of_a_circle_is_the_radial_projection():
 def test_closest_points_validate_shape(targets):
     with pytest.raises(ValueError, match=r"shape \(N, 3\)"):
         targets["hemisphere"].closest_points(np.zeros((4, 2)))
+
+
+def _ellipsoid_distance_mp(point, axes) -> float:
+    """Distance from ``point`` to the ellipsoid with semi-axes ``axes`` (distinct smallest
+    axis) in 40-digit arithmetic: bisection on Eberly's secular equation, or his closed form
+    for a point in the central section with no component along the smallest axis."""
+    mpmath.mp.dps = 40
+    e = [mpmath.mpf(float(a)) for a in axes]
+    y = [abs(mpmath.mpf(float(c))) for c in point]
+    dims, k = range(len(e)), int(np.argmin(axes))
+    w = [e[i] * y[i] for i in dims]
+    shift = [e[i] ** 2 - e[k] ** 2 for i in dims]
+    q = [0 if i == k else e[i] ** 2 * y[i] / shift[i] for i in dims]
+    rest = 1 - sum((q[i] / e[i]) ** 2 for i in dims)
+    if y[k] == 0 and rest >= 0:
+        q[k] = e[k] * mpmath.sqrt(rest)
+    else:
+        lo = max([w[i] - shift[i] for i in dims] + [mpmath.mpf(0)])
+        hi = mpmath.sqrt(sum(wi**2 for wi in w))
+        for _ in range(200):
+            mid = (lo + hi) / 2
+            total = sum((w[i] / (mid + shift[i])) ** 2 for i in dims if w[i] != 0)
+            lo, hi = (mid, hi) if total > 1 else (lo, mid)
+        s = (lo + hi) / 2
+        q = [0 if w[i] == 0 else e[i] ** 2 * y[i] / (s + shift[i]) for i in dims]
+    return float(mpmath.sqrt(sum((y[i] - q[i]) ** 2 for i in dims)))
+
+
+def _awkward_points(dim: int, n: int, seed: int) -> np.ndarray:
+    """Points from 1e-6 m to 1 km away, some on coordinate planes (none at the centre)."""
+    rng = np.random.default_rng(seed)
+    p = rng.normal(0.0, 1.0, (n, dim)) * rng.choice([1e-6, 1e-3, 1.0, 1e3], (n, 1))
+    p[np.arange(0, n, 4), rng.integers(0, dim, len(range(0, n, 4)))] = 0.0
+    return p
+
+
+def _distances(p: np.ndarray, axes) -> np.ndarray:
+    """Distances (m) to the rim ellipse (2 axes) or to the upper semi-ellipsoid (3, z >= 0)."""
+    points = np.column_stack([p, np.zeros(len(p))]) if len(axes) == 2 else p
+    q = (
+        closest_on_rim(points, axes)
+        if len(axes) == 2
+        else closest_on_semi_ellipsoid(p, axes, axes[:2])
+    )
+    return np.linalg.norm(points - q, axis=1)
+
+
+@pytest.mark.parametrize(
+    "axes", [(0.5, 0.3, 0.2), (0.2, 0.5, 0.4), (0.5, 0.3), (1.0, 1e-3), (0.6, 0.59999)]
+)
+def test_ellipse_and_ellipsoid_distances_are_exact(axes, monkeypatch):
+    """Newton on the secular equation (rim, semi-ellipsoid) against 40-digit bisection, also
+    with one Newton step only (the bisection safeguard then finishes)."""
+    p = np.abs(_awkward_points(len(axes), 150, 10))
+    expected = np.array([_ellipsoid_distance_mp(x, axes) for x in p])
+    np.testing.assert_allclose(_distances(p, axes), expected, rtol=1e-14, atol=1e-15)
+    monkeypatch.setattr("gridshell.surfaces.closest._SECULAR_NEWTON_STEPS", 1)
+    np.testing.assert_allclose(_distances(p, axes), expected, rtol=1e-14, atol=1e-15)
+
+
+def test_rim_of_a_circle_keeps_the_direction_of_tiny_offsets():
+    p = np.array([[1e-300, 0.0, 0.0], [0.0, -1e-300, 0.0], [0.0, 0.0, 0.0], [3e-170, 4e-170, 1.0]])
+    q = closest_on_rim(p, (0.5, 0.5))
+    np.testing.assert_allclose(
+        q, [[0.5, 0, 0], [0, -0.5, 0], [0.5, 0, 0], [0.3, 0.4, 0]], atol=1e-15
+    )
+    q = closest_on_rim(p, (0.3, 0.5))
+    np.testing.assert_allclose(q[:3, :2], [[0.3, 0], [0.3, 0], [0.3, 0]], atol=1e-15)  # minor axis

@@ -20,6 +20,8 @@ _SEED_GRID = 61  # seed sample for closest points: grid points per axis
 _NEWTON_STEPS = 50
 _LINE_SEARCH_HALVINGS = 30
 _BISECTIONS = 100
+_SECULAR_NEWTON_STEPS = 30
+_ROUND_OFF = 2.0**-50  # relative step below which a Newton iterate has settled
 _BOUNDARY_FRACTION = 0.1  # Newton iterates keep this share of their distance to the rim
 
 
@@ -46,29 +48,58 @@ def _bisect(g, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return 0.5 * (lo + hi)
 
 
+def _secular_root(w: np.ndarray, shift: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+    """Root s in [lo, hi] of S(s) = Σ (w_i / (s + shift_i))² = 1 per row (w >= 0, S(lo) >= 1).
+
+    Newton on h(s) = S(s)^(-1/2) - 1, which is increasing and concave (a power mean of the
+    affine (s + shift_i) / w_i with exponent -2) and nearly linear: from lo, where h <= 0, its
+    iterates rise monotonically onto the root without passing it, in a few steps; a row stops
+    once its step is below round-off. Rows still moving after ``_SECULAR_NEWTON_STEPS`` are
+    finished by bisection.
+    """
+    s = np.array(lo, dtype=float)
+    todo = np.flatnonzero(s < hi)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(_SECULAR_NEWTON_STEPS):
+            gap = s[todo, None] + shift
+            ratio = np.where(w[todo] == 0, 0.0, w[todo] / gap)
+            total = np.sum(ratio**2, axis=1)
+            slope = -2.0 * np.sum(np.where(ratio == 0, 0.0, ratio**2 / gap), axis=1)
+            step = 2.0 * total * (1.0 - np.sqrt(total)) / slope
+            if not np.all(np.isfinite(step)):
+                break  # not expected for S(lo) >= 1; bisection is safe for any row
+            moved = step > _ROUND_OFF * s[todo]
+            s[todo] = np.where(moved, np.minimum(s[todo] + step, hi[todo]), s[todo])
+            todo = todo[moved & (s[todo] < hi[todo])]
+            if todo.size == 0:
+                return s
+    w_left = w[todo]
+    s[todo] = _bisect(
+        lambda x: np.sum(_sq_ratio(w_left, x[:, None] + shift), axis=1) - 1.0, s[todo], hi[todo]
+    )
+    return s
+
+
 def _project_to_ellipsoid(points: np.ndarray, axes) -> np.ndarray:
     """Closest points on the ellipsoid Σ (q_i/e_i)² = 1 (any dimension), exact.
 
     Eberly's method: q_i = e_i² p_i / (t + e_i²) with t the largest root of
     Σ (e_i p_i / (t + e_i²))² = 1; written with s = t + min(e)² >= 0 and
-    solved by bisection.  The degenerate case (zero components along the
-    smallest axis, point inside the central section) is handled explicitly.
+    solved by :func:`_secular_root`.  The degenerate case (zero components along
+    the smallest axis, point inside the central section) is handled explicitly.
     """
     e = np.asarray(axes, dtype=float)
     y = np.abs(points)
     w = e * y
     shift = e**2 - e.min() ** 2
     pole = shift == 0
-
-    def excess(s):
-        return np.sum(_sq_ratio(w, s[:, None] + shift), axis=1) - 1.0
-
     fixed = np.where(pole, 0.0, e**2 * y / np.where(pole, 1.0, shift))
     rest = 1.0 - np.sum((fixed / e) ** 2, axis=1)
     degenerate = np.all(~pole | (y == 0), axis=1) & (rest >= 0)
     lo = np.maximum(np.max(w - shift, axis=1), 0.0)
-    hi = np.where(degenerate, 0.0, np.linalg.norm(w, axis=1))
-    s = _bisect(excess, lo, hi)
+    # S(|w|) <= 1: the root lies in [lo, |w|] (|w| >= lo, but may underflow to 0)
+    hi = np.where(degenerate, 0.0, np.maximum(np.linalg.norm(w, axis=1), lo))
+    s = _secular_root(w, shift, np.minimum(lo, hi), hi)
     with np.errstate(divide="ignore", invalid="ignore"):
         q = np.where(w == 0, 0.0, e**2 * y / (s[:, None] + shift))
     k = int(np.argmin(e))
@@ -127,8 +158,15 @@ def nearer(p: np.ndarray, best: np.ndarray, candidate: np.ndarray) -> np.ndarray
 
 
 def closest_on_rim(p: np.ndarray, rim: tuple[float, float]) -> np.ndarray:
-    """Closest points (N, 3) on the boundary ellipse with semi-axes ``rim`` (m) at z = 0."""
-    q = _project_to_ellipsoid(p[:, :2], rim)
+    """Closest points (N, 3) on the boundary ellipse with semi-axes ``rim`` (m) at z = 0: the
+    radial projection on a circle (the centre goes to (a, 0)), else the ellipse projection."""
+    a, b = rim
+    if a == b:
+        rho = np.hypot(p[:, 0], p[:, 1])[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            q = np.where(rho > 0, a * p[:, :2] / rho, np.array([a, 0.0]))
+    else:
+        q = _project_to_ellipsoid(p[:, :2], rim)
     return np.column_stack([q, np.zeros(len(p))])
 
 
@@ -141,7 +179,8 @@ def closest_on_hemisphere(p: np.ndarray, radius: float, rim: tuple[float, float]
     with np.errstate(divide="ignore", invalid="ignore"):
         q = np.where(norm > 0, radius * p / norm, np.array([0.0, 0.0, radius]))
     below = p[:, 2] < 0
-    return np.where(below[:, None], closest_on_rim(p, rim), q)
+    q[below] = closest_on_rim(p[below], rim)
+    return q
 
 
 def closest_on_semi_ellipsoid(p: np.ndarray, axes, rim: tuple[float, float]) -> np.ndarray:
