@@ -33,7 +33,6 @@ STEP = 1e-4
 """Stencil step h of the genes (m for radii, rad for angles)."""
 
 
-
 class TopologyChangeError(ValueError):
     """The layout or network changes topology within the step a derivative needs: the rest
     geometry, hence the equilibrium, is not differentiable there."""
