@@ -175,6 +175,8 @@ def test_summary_names_the_key_figures(ds):
         "residual",
         "fitness (eq. 22)",
         "distance to target",
+        "on stations: fitness",
+        "rod loop:",
         "max |axial strain|",
         "min z",
         "stable",

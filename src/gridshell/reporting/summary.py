@@ -21,6 +21,11 @@ def _shape_lines(ds: xr.Dataset) -> list[str]:
         f"max {1e3 * float(ds.max_distance):.3f} mm "
         f"({100 * float(ds.mean_distance_rel):.2f} % / {100 * float(ds.max_distance_rel):.2f} %"
         " of R_eq)",
+        f"on stations: fitness {float(ds.station_fitness):.4g}, distance mean "
+        f"{1e3 * float(ds.station_mean_distance):.3f} mm, max "
+        f"{1e3 * float(ds.station_max_distance):.3f} mm "
+        f"({100 * float(ds.station_max_distance_rel):.2f} % of R_eq; rod loop: "
+        f"{flag_text(ds, 'rod_loop')})",
     ]
 
 
