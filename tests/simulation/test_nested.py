@@ -96,6 +96,15 @@ def test_a_coarse_result_the_caller_has_is_reused(hemisphere_coarse, hemisphere_
     np.testing.assert_array_equal(reused.positions, hemisphere_nested.positions)
 
 
+def test_the_own_coarse_solve_is_not_scored(hemisphere_coarse, hemisphere_nested):
+    """The coarse solve a nested setting runs only selects the branch: no fit to the target
+    (a caller's coarse result, with its fit, gives the same fine result, as above)."""
+    assert hemisphere_nested.coarse.fit is None and hemisphere_nested.fit is not None
+    assert hemisphere_coarse.fit is not None
+    np.testing.assert_array_equal(hemisphere_nested.coarse.positions, hemisphere_coarse.positions)
+    assert hemisphere_nested.coarse.stability == hemisphere_coarse.stability
+
+
 def test_mismatched_coarse_results_are_rejected(hemisphere_coarse):
     design = paper_design("hemisphere")
     with pytest.raises(ValueError, match="4 edges per cell but the settings say"):

@@ -323,7 +323,8 @@ def simulate(
         See :func:`simulate_network`.
     coarse : SimulationResult, optional
         The design's solve at ``settings.coarse_nodes_per_cell``; without it (and without a
-        usable warm start) a nested setting runs that solve here, and ``wall_time`` includes it.
+        usable warm start) a nested setting runs that solve here (without a target: its
+        ``fit`` is None), and ``wall_time`` includes it.
 
     Returns
     -------
@@ -337,8 +338,12 @@ def simulate(
     )
     warm = warm_start is not None and _same_topology(warm_start.network, network)
     own = coarse is None and not warm and settings.coarse_nodes_per_cell is not None
-    if own:
-        coarse = simulate(design, coarse_settings(settings), imperfection=imperfection)
+    if own:  # it only selects the branch: no target, no fit
+        at = coarse_settings(settings)
+        coarse_network = gridshell_network(
+            design.layout, at.nodes_per_cell, at.min_end_fraction, at.network_joint
+        )
+        coarse = simulate_network(coarse_network, at, imperfection=imperfection)
     result = simulate_network(network, settings, design.target, warm_start, imperfection, coarse)
     result.wall_time += coarse.wall_time if own else 0.0
     return result
