@@ -112,7 +112,7 @@ def test_rectangle_bending_is_that_of_the_ellipse_with_the_same_stiffnesses():
     ratio = np.sqrt(i2 / i1)  # radius / radius_2
     radius_2 = (4 * i1 / (np.pi * ratio)) ** 0.25
     ellipse = Section(youngs_modulus=11e9, radius=ratio * radius_2, radius_2=radius_2)
-    assert ellipse.EI == pytest.approx(RECTANGLE.EI, rel=1e-12)
+    np.testing.assert_allclose(ellipse.EI, RECTANGLE.EI, rtol=1e-12)
     rng = np.random.default_rng(0)
     network = _rod()
     x = network.rest_positions + 0.01 * rng.standard_normal((network.n_nodes, 3))

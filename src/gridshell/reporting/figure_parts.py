@@ -66,7 +66,9 @@ def utilisation_bar(fig, ax, ds: xr.Dataset) -> None:
     norm = utilisation_norm(ds)
     if norm is None:
         return
-    bar = fig.colorbar(ScalarMappable(norm, colormaps[UTILISATION_MAP]), ax=ax, shrink=0.6, pad=0.16)
+    bar = fig.colorbar(
+        ScalarMappable(norm, colormaps[UTILISATION_MAP]), ax=ax, shrink=0.6, pad=0.16
+    )
     bar.set_label("utilisation (1: design strength)")
     bar.ax.axhline(1.0, color="k", lw=1.0)
 
