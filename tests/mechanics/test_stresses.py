@@ -6,8 +6,10 @@ import pytest
 from gridshell.mechanics.centreline import CentrelineModel
 from gridshell.mechanics.full import FullModel
 from gridshell.mechanics.network import single_rod_network
+from gridshell.mechanics.presets import PRESETS
 from gridshell.mechanics.section import Section, rectangle_torsion
-from gridshell.mechanics.stresses import rod_stresses
+from gridshell.mechanics.stresses import least_curvature, least_utilisation, rod_stresses
+from gridshell.surfaces import paper_target
 
 N_EDGES = 200
 RADIUS = 0.5  # m, the circle the rod is bent to
@@ -191,3 +193,15 @@ def test_section_properties_of_each_shape():
 def test_bad_sections_are_refused_naming_the_key(kwargs, key):
     with pytest.raises(ValueError, match=f"section {key}"):
         Section(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "name, least",
+    [("hemisphere", 1 / 0.5), ("semi-ellipsoid", 0.2 / 0.5**2), ("gaussian", 0.0)],
+)
+def test_least_curvature_of_the_paper_targets(name, least):
+    """A sphere bends every curve on it to 1/R; the semi-ellipsoid's least normal curvature
+    is c/a² at its apex; the Gaussian has saddle-shaped flanks, so no bound."""
+    assert least_curvature(paper_target(name)) == pytest.approx(least, rel=1e-6, abs=1e-12)
+    bound = least_utilisation(PRESETS["paper-rod"].section, paper_target(name))
+    assert bound == pytest.approx(1e9 * 0.01 * least / 1e7, rel=1e-6, abs=1e-12)
