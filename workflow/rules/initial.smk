@@ -10,8 +10,8 @@ rule initial_guess:
         "../envs/gridshell.yaml"
     threads: 1
     resources:
-        runtime=10,
-        mem_mb=1000,
+        runtime=5,
+        mem_mb=750,
     params:
         settings=initial_params,
     script:

@@ -12,8 +12,8 @@ rule reference_simulation:
         "../envs/gridshell.yaml"
     threads: 1
     resources:
-        runtime=30,
-        mem_mb=2000,
+        runtime=5,
+        mem_mb=1250,
     params:
         surface=surface_params,
         reference=to_json(config["reference"]),
@@ -33,8 +33,8 @@ rule table2_reference:
         "../envs/gridshell.yaml"
     threads: 1
     resources:
-        runtime=10,
-        mem_mb=2000,
+        runtime=5,
+        mem_mb=1500,
     params:
         checks=table2_params,
         reference=to_json(config["reference"]),

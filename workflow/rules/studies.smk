@@ -45,8 +45,8 @@ rule accuracy_study:
         "../envs/gridshell.yaml"
     threads: 1
     resources:
-        runtime=20,
-        mem_mb=2000,
+        runtime=5,
+        mem_mb=1000,
     params:
         mode=config["studies"]["accuracy"],
     script:
