@@ -1,11 +1,11 @@
 # Timber laths on the hemisphere and the Gaussian, designed so that no lath is stressed beyond
 # its design strength (utilisation <= 1). The rod is the timber-lath preset: strength class
-# C40 (EN 338), 1.0 x 0.5 mm, bent about its weak axis, design strengths by EN 1995-1-1
+# C40 (EN 338), 0.6 x 0.5 mm, bent about its weak axis, design strengths by EN 1995-1-1
 # (gridshell.mechanics.presets); the rectangular section is simulated with the full model.
 # Self-contained, so it gives the same study whether or not it is merged over
 # config/config.yaml:
 #   snakemake -c2 --configfile config/timber.yaml
-# Modest budgets: CMA-ES with 120 evaluations per design, the reference at 8 edges per cell.
+# Modest budgets: CMA-ES with 150 evaluations per design, the reference at 8 edges per cell.
 targets:
   hemisphere-lath:
     surface: {kind: hemisphere}
@@ -23,7 +23,7 @@ search:
     rod: {preset: timber-lath}
     utilisation_limit: 1.0
     max_total_iterations: 2000   # thin laths in the full model need more Newton iterations
-  cmaes: {max_evaluations: 120, restarts: 0}
+  cmaes: {max_evaluations: 150, restarts: 0}
   refinement: {max_evaluations: 2}
 reference:
   nodes_per_cell: 8

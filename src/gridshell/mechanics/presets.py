@@ -61,7 +61,7 @@ PRESETS: dict[str, RodPreset] = {
     "timber-lath": RodPreset(
         Section(
             shape="rectangle",
-            width=1.0e-3,
+            width=0.6e-3,
             height=0.5e-3,
             youngs_modulus=14.0e9,
             shear_modulus=0.88e9,
@@ -70,10 +70,12 @@ PRESETS: dict[str, RodPreset] = {
             axial_strength=_timber(26e6),
             shear_strength=_timber(4.0e6),
         ),
-        "softwood lath of strength class C40, b x h = 1.0 x 0.5 mm, bent about its weak axis: "
+        "softwood lath of strength class C40, b x h = 0.6 x 0.5 mm, bent about its weak axis: "
         "sized for the 1 m targets, whose rods bend to curvatures of 4-6 /m (the Gaussian's "
         "apex: 5.6 /m); the design fibre strain f_m,d / E = 0.2 % then allows h up to about "
-        "0.7 mm. A 50 x 35 mm lath would need radii above 9 m.",
+        "0.7 mm. Wider laths (b = 2 h) carry the rods' in-plane curvature on their strong axis "
+        "and end on unstable (laterally buckled) equilibria in many designs. A 50 x 35 mm lath "
+        "would need radii above 9 m.",
         "EN 338:2016, C40: E0,mean = 14.0 GPa, G_mean = 0.88 GPa, rho_mean = 500 kg/m³, "
         "f_m,k = 40 MPa, f_t,0,k = 26 MPa, f_v,k = 4.0 MPa; design values by EN 1995-1-1 "
         "with k_mod = 0.9, gamma_M = 1.3 (module docstring).",
