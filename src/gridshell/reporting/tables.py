@@ -134,6 +134,9 @@ def summary_row(history: xr.Dataset, reference: xr.Dataset, initial: xr.Dataset)
         "max distance / R_eq [%]": 100 * float(reference.station_max_distance_rel),
         "rod loop": "yes" if int(reference.rod_loop) else "no",
         "max strain [%]": 100 * float(reference.max_abs_strain),
+        "max utilisation": _finite(reference.max_utilisation)
+        if "max_utilisation" in reference
+        else np.nan,
         "stable": "yes" if int(reference.stable) else "no",
         "generations": int(history.sizes["generation"]),
         "simulations": int(history.total_simulations),
