@@ -41,7 +41,6 @@ optimizers: [cmaes]
 seeds: [0]
 
 search:
-  refine: true
   threads: 1
   fitness:
     strain_limit: 0.01

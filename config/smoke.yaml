@@ -19,7 +19,7 @@ search:
   threads: 2      # two simulation workers, so CI runs the spawned-worker path
   ga: {population_size: 6, max_generations: 2, max_stall_generations: 2}
   cmaes: {max_evaluations: 10, restarts: 0}
-  refinement: {max_evaluations: 1}
+  certification: {candidates: 2, max_iterations: 3}
 reference:
   snapshots: [0.0, 0.2, 1.0]
   eigenvalue: false

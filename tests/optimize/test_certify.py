@@ -80,6 +80,7 @@ def test_run_records_the_certification(tmp_path):
         out=out,
         fitness_settings=SEARCH,
         cmaes_settings=CMAESSettings(population_size=4, sigma0=0.02, max_evaluations=8),
+        certify=True,
         certify_settings=CertifySettings(simulation=REFERENCE, candidates=2, max_iterations=2),
     )
     c = outcome.certification

@@ -25,6 +25,7 @@ from gridshell import pipeline
 from gridshell.mechanics.presets import PRESETS
 from gridshell.mechanics.section import SHAPES
 from gridshell.mechanics.section import Section as RodSection
+from gridshell.optimize.certify import CertifySettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.refine import RefineSettings
@@ -122,14 +123,22 @@ SECTIONS = [
     Section("search.cmaes", default_settings("cmaes")),
     Section("search.refinement", RefineSettings()),
     Section(
+        "search.certification",
+        CertifySettings(),
+        unconfigured={"simulation": "the reference resolution: config key reference"},
+    ),
+    Section(
         "reference",
         SimulationSettings(),
         renamed={
             "eigenvalue": "smallest_eigenvalue",
             "max_total_iterations": "static.max_total_iterations",
         },
-        unconfigured=SOLVER_INTERNALS | {"section": "the rod of the run's search.fitness.rod"},
+        unconfigured={k: v for k, v in SOLVER_INTERNALS.items() if k != "coarse_nodes_per_cell"}
+        | {"section": "the rod of the run's search.fitness.rod"},
         study_defaults={
+            "coarse_nodes_per_cell": "the reference solve is nested from the search resolution "
+            "(4): the branch the search saw, at a fraction of the plain continuation's cost",
             "nodes_per_cell": "reference fidelity, 32 edges per cell (the accuracy study's "
             "choice: <= 1 mm, <= 1 % fitness error); the dataclass default is search fidelity",
             "snapshots": "the reference run records the buckling sequence the figures draw",
@@ -140,9 +149,10 @@ SECTIONS = [
 IDS = [s.key for s in SECTIONS]
 
 #: ``search`` keys that are arguments of run_design rather than settings fields.
-RUN_ARGUMENTS = {"refine": "refine", "threads": "workers"}
+RUN_ARGUMENTS = {"refine": "refine", "certify": "certify", "threads": "workers"}
 RUN_STUDY_DEFAULTS = {
-    "refine": "the study refines every design (config/README.md); run_design only when asked",
+    "certify": "the study certifies every design at the reference resolution; run_design only "
+    "when asked",
 }
 
 JSON_TYPES = {
@@ -259,7 +269,7 @@ def test_schema_defaults_are_the_library_defaults(section):
 
 
 def test_search_keys_are_the_sections_and_the_design_run_arguments():
-    assert set(SEARCH) == {s.key.split(".")[1] for s in SECTIONS[:4]} | set(RUN_ARGUMENTS)
+    assert set(SEARCH) == {s.key.split(".")[1] for s in SECTIONS[:5]} | set(RUN_ARGUMENTS)
     parameters = inspect.signature(run_design).parameters
     for key, argument in RUN_ARGUMENTS.items():
         prop, library = SEARCH[key], parameters[argument].default
@@ -273,7 +283,7 @@ def test_search_keys_are_the_sections_and_the_design_run_arguments():
 def test_overrides_take_the_keys_of_search():
     override = SCHEMA["definitions"]["search_override"]["properties"]
     assert set(override) == set(SEARCH)
-    for name in ("fitness", "ga", "cmaes", "refinement"):
+    for name in ("fitness", "ga", "cmaes", "refinement", "certification"):
         assert override[name]["propertyNames"]["enum"] == list(SEARCH[name]["properties"]), name
 
 
@@ -311,9 +321,12 @@ def test_a_config_without_settings_builds_the_library_defaults():
     assert pipeline.ga_settings(search) == default_settings("ga")
     assert pipeline.cmaes_settings(search) == default_settings("cmaes")
     assert pipeline.refine_settings(search) == RefineSettings()
-    assert pipeline.reference_settings(config) == SimulationSettings(
-        nodes_per_cell=32, snapshots=(0.0, 0.1, 0.2, 1.0), smallest_eigenvalue=True
+    reference = SimulationSettings(nodes_per_cell=32, coarse_nodes_per_cell=4)
+    assert pipeline.reference_settings(config) == dataclasses.replace(
+        reference, snapshots=(0.0, 0.1, 0.2, 1.0), smallest_eigenvalue=True
     )
+    certification = pipeline.certify_settings(config, search)
+    assert certification == CertifySettings(simulation=dataclasses.replace(reference, section=rod))
 
 
 @pytest.mark.parametrize("name", ["config.yaml", "smoke.yaml"])

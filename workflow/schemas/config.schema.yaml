@@ -76,6 +76,7 @@ definitions:
     additionalProperties: false
     properties:
       refine: {type: boolean}
+      certify: {type: boolean}
       threads: {type: integer, minimum: 1}
       fitness:
         type: object
@@ -97,6 +98,10 @@ definitions:
         type: object
         propertyNames:
           enum: [samples_per_rod, max_evaluations, fd_step, tolerance, loss, loss_scale]
+      certification:
+        type: object
+        propertyNames:
+          enum: [candidates, max_iterations, tolerance]
 
 properties:
   targets:
@@ -158,6 +163,10 @@ properties:
     properties:
       refine:
         description: Refine the optimizer's best design by least squares on node-to-surface distances.
+        type: boolean
+        default: false
+      certify:
+        description: Choose and polish the final design at the reference resolution (gridshell.optimize.certify).
         type: boolean
         default: true
       threads:
@@ -228,6 +237,15 @@ properties:
           tolerance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 1.0e-8}
           loss: {type: string, enum: [linear, soft_l1, huber, cauchy, arctan], default: soft_l1}
           loss_scale: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05}
+      certification:
+        description: The final phase at the reference resolution (key reference).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          candidates: {type: integer, minimum: 1, default: 4, description: "best distinct feasible search designs simulated at the reference"}
+          max_iterations: {type: integer, minimum: 0, default: 30, description: "SLSQP iterations of the local phase with exact gradients (0: candidates only)"}
+          tolerance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 1.0e-7, description: "SLSQP ftol"}
   reference:
     description: Forward re-simulation of every final design at reference fidelity.
     type: object
@@ -236,6 +254,7 @@ properties:
     properties:
       solver: {type: string, enum: [static, dynamic], default: static}
       nodes_per_cell: {type: integer, minimum: 1, default: 32, description: "rod edges per grid cell (32: the accuracy study's choice, <= 1 mm and <= 1 % fitness error)"}
+      coarse_nodes_per_cell: {type: ["integer", "null"], minimum: 1, default: 4, description: "nested solve: the continuation at this resolution, finished at nodes_per_cell (null: plain continuation at nodes_per_cell)"}
       snapshots:
         description: "actuation parameters recorded for the buckling sequence (static: lambda in [0, 1]; dynamic: time in s)"
         type: array

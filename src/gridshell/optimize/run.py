@@ -183,6 +183,7 @@ def run_design(
     progress: Callable[[GenerationReport], None] | None = None,
     overwrite: bool = False,
     refine_settings: RefineSettings | None = None,
+    certify: bool = False,
     certify_settings: CertifySettings | None = None,
 ) -> DesignOutcome:
     """Inverse design of ``target`` with ``n`` rods per direction (see the module docstring).
@@ -214,11 +215,12 @@ def run_design(
         raised there stops the run, which can be resumed.
     overwrite : bool
         Replace a history of another configuration instead of refusing it.
-    certify_settings : CertifySettings, optional
+    certify : bool
         Choose and polish the final design at the reference resolution
-        (:mod:`gridshell.optimize.certify`); the outcome's fitness and verdict are then those
-        at the reference, and the design's dataset is simulated there. Not part of the
-        configuration a resumed run must match.
+        (:mod:`gridshell.optimize.certify`, ``certify_settings``, default
+        :class:`CertifySettings`); the outcome's fitness and verdict are then those at the
+        reference, and the design's dataset is simulated there. Like the refinement, not part
+        of the configuration a resumed run must match.
 
     Returns
     -------
@@ -290,7 +292,11 @@ def run_design(
             session, lower, upper, (refine_settings or RefineSettings()) if refine else None
         )
         fitness, reasons, _ = evaluator.evaluate(genes[None, :])  # cached: no simulation
-        certification = _certified(session, genes, lower, upper, certify_settings)
+        if certify:
+            certify_settings = certify_settings or CertifySettings()
+        certification = _certified(
+            session, genes, lower, upper, certify_settings if certify else None
+        )
     if certification is not None:
         genes, fitness, reasons = (
             certification.genes,

@@ -5,6 +5,7 @@ Workflow scripts stay thin: they read the ``snakemake`` object and call these.""
 from gridshell.pipeline.config import (
     ConfigError,
     Run,
+    certify_settings,
     check_config,
     cmaes_settings,
     deep_merge,
@@ -32,6 +33,7 @@ from gridshell.pipeline.logs import job_log
 __all__ = [
     "ConfigError",
     "Run",
+    "certify_settings",
     "check_config",
     "cmaes_settings",
     "deep_merge",

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.genes import rods_per_direction
@@ -19,6 +19,7 @@ from gridshell.io import to_json
 from gridshell.mechanics.presets import rod_section
 from gridshell.mechanics.section import Section
 from gridshell.mechanics.stresses import least_curvature, least_utilisation
+from gridshell.optimize.certify import CertifySettings
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
@@ -136,6 +137,17 @@ def refine_settings(search_config: Mapping) -> RefineSettings:
     return RefineSettings(**search_config["refinement"])
 
 
+def certify_settings(config: Mapping, search_config: Mapping) -> CertifySettings:
+    """Certification at the reference resolution (``search.certification``): the reference
+    re-simulation's settings for the run's rod, without its snapshots and eigenvalue (they do
+    not change the equilibrium)."""
+    section = fitness_settings(search_config).simulation.section
+    simulation = replace(
+        reference_settings(config, section), snapshots=(), smallest_eigenvalue=False
+    )
+    return CertifySettings(simulation=simulation, **search_config["certification"])
+
+
 def reference_settings(config: Mapping, section: Section | None = None) -> SimulationSettings:
     """Settings of the forward re-simulation of the final designs (``config["reference"]``)
     for rods of ``section`` (that of the run's search; default the paper's rod)."""
@@ -143,6 +155,7 @@ def reference_settings(config: Mapping, section: Section | None = None) -> Simul
     return SimulationSettings(
         solver=r["solver"],
         nodes_per_cell=r["nodes_per_cell"],
+        coarse_nodes_per_cell=r["coarse_nodes_per_cell"],
         snapshots=tuple(float(s) for s in r["snapshots"]),
         smallest_eigenvalue=r["eigenvalue"],
         section=section or Section(),
@@ -216,6 +229,7 @@ def check_config(config: Mapping) -> None:
             _checked(f"{where}.ga", ga_settings, s)
             _checked(f"{where}.cmaes", cmaes_settings, s)
             _checked(f"{where}.refinement", refine_settings, s)
+            _checked(f"{where}.certification", certify_settings, config, s)
     _checked("reference", reference_settings, config)
 
 

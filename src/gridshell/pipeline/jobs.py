@@ -22,6 +22,7 @@ from gridshell.optimize.outcome import DesignOutcome
 from gridshell.optimize.run import run_design
 from gridshell.pipeline.config import (
     Run,
+    certify_settings,
     cmaes_settings,
     fitness_settings,
     ga_settings,
@@ -62,6 +63,8 @@ def design_job(
         fitness_settings=fitness_settings(s),
         progress=progress,
         refine_settings=refine_settings(s),
+        certify=s["certify"],
+        certify_settings=certify_settings(config, s),
     )
     os.replace(best_path(work), best_path(history_out))
     os.replace(work, history_out)
