@@ -100,6 +100,16 @@ def _block_entries(dofs, local, coef):
 
 
 @njit(cache=True)
+def _bandwidth(indices, indptr, inverse):
+    """Largest |inverse[i] - inverse[j]| over the entries (i, j) of a CSC pattern."""
+    width = 0
+    for j in range(indptr.shape[0] - 1):
+        for p in range(indptr[j], indptr[j + 1]):
+            width = max(width, abs(inverse[indices[p]] - inverse[j]))
+    return width
+
+
+@njit(cache=True)
 def _band_entries(source, rows, cols, weights, inverse, bandwidth):
     """The entries (rows[i], cols[i]) in the lower band of the matrix reordered by ``inverse``
     (new index of each unknown), in their given order: (source, flat index in the Fortran
@@ -248,8 +258,7 @@ class DofAssembler:
         """(plan, perm, bandwidth) of the lower band in the narrower of the given order and
         reverse Cuthill-McKee; plan is None when the band does not pay."""
         n = self.n
-        rows, cols = self._indices, np.repeat(np.arange(n), np.diff(self._indptr))
-        pattern = csr_matrix((np.ones(len(rows)), self._indices, self._indptr), shape=(n, n))
+        pattern = csr_matrix((np.ones(len(self._indices)), self._indices, self._indptr), (n, n))
         candidates = [np.arange(n)]
         if n > 0:
             candidates.append(reverse_cuthill_mckee(pattern, symmetric_mode=True))
@@ -257,7 +266,7 @@ class DofAssembler:
         for perm in candidates:
             inverse = np.empty(n, dtype=np.int64)
             inverse[perm] = np.arange(n)
-            width = int(np.abs(inverse[rows] - inverse[cols]).max(initial=0))
+            width = int(_bandwidth(self._indices, self._indptr, inverse))
             if best is None or width < best[2]:
                 best = (inverse, perm.astype(np.int64), width)
         inverse, perm, bandwidth = best
