@@ -14,7 +14,7 @@ left, or a coarse solve the result was finished from: ``SimulationSettings.coars
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import partial
 from typing import TYPE_CHECKING
 
@@ -26,8 +26,6 @@ from gridshell.mechanics.joints import SpringJoints
 from gridshell.mechanics.network import RodNetwork, gridshell_network
 from gridshell.mechanics.section import Section
 from gridshell.mechanics.stresses import RodStresses, rod_stresses
-from gridshell.mechanics.subsymmetry import canonical_image, most_symmetric_descent, subgroups
-from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
 from gridshell.simulation.branch import apply_imperfection, branch_selection
 from gridshell.simulation.nested import (
     check_coarse,
@@ -36,12 +34,13 @@ from gridshell.simulation.nested import (
     nested_snapshots,
     nested_start,
 )
+from gridshell.simulation.saddle import leave_unstable, reduce_by_symmetry
 from gridshell.simulation.settings import Imperfection, SimulationSettings
 from gridshell.simulation.shape_fit import ShapeFit, shape_fit
 from gridshell.solvers.assembly import DofAssembler
 from gridshell.solvers.dofmap import DofMap
 from gridshell.solvers.dynamic import solve_dynamic
-from gridshell.solvers.linalg import lowest_mode, single_threaded_blas
+from gridshell.solvers.linalg import single_threaded_blas
 from gridshell.solvers.newton import NewtonSettings
 from gridshell.solvers.stability import NOT_AN_EQUILIBRIUM, StabilityCertificate, certify
 from gridshell.solvers.static import solve_from_nearby, solve_static
@@ -202,7 +201,7 @@ def simulate_network(
         )
     selection = branch_selection(settings, imperfection, static_settings)
     broken = imperfection is not None and bool(imperfection.load or imperfection.shape)
-    reduction, group = _reduce_by_symmetry(model, network, settings, broken)
+    reduction, group = reduce_by_symmetry(model, network, settings, broken)
     outcome, q_near, near = None, None, ""
     warm = warm and settings.solver == "static"
     if warm:
@@ -226,7 +225,7 @@ def simulate_network(
             start_from = "the warm start" if warm else "the coarse equilibrium"
             selection += f"; Newton from {start_from} failed ({outcome.reason}): plain continuation"
             model, outcome = build_model(name, network, settings.section, implicit), None
-            reduction, group = _reduce_by_symmetry(model, network, settings, broken)
+            reduction, group = reduce_by_symmetry(model, network, settings, broken)
     elif near:  # the coarse solve failed
         selection += f"; {near}: plain continuation"
     if outcome is None:
@@ -242,7 +241,7 @@ def simulate_network(
         else NOT_AN_EQUILIBRIUM
     )
     if settings.solver == "static" and outcome.converged and not stability.stable:
-        outcome, stability, note = _leave_unstable(
+        outcome, stability, note = leave_unstable(
             model, outcome, stability, settings, newton, group
         )
         reduction += note
@@ -347,93 +346,6 @@ def simulate(
     result = simulate_network(network, settings, design.target, warm_start, imperfection, coarse)
     result.wall_time += coarse.wall_time if own else 0.0
     return result
-
-
-def _reduce_by_symmetry(
-    model, network: RodNetwork, settings: SimulationSettings, broken: bool = False
-) -> tuple[str, list | None]:
-    """Solve on mirror-image representatives when allowed (not when an imperfection has
-    ``broken`` the symmetry); returns what was done, in words, and the mirror group used (None
-    when none)."""
-    if settings.symmetry == "none" or settings.solver != "static" or model.name != "centreline":
-        return "none", None
-    if broken:
-        return "none (an imperfection breaks the mirror symmetry)", None
-    if settings.joint != "shared":  # mirrors are found by rest position: pairs coincide
-        return "none (spring joints: coincident node pairs)", None
-    group = symmetry_group(network)
-    if len(group) == 1:
-        return "none (no mirror symmetry)", None
-    model.use_dofmap(symmetric_dofmap(network, model.free, group))
-    return model.dofs.description, group
-
-
-def _leave_unstable(
-    model, outcome, stability, settings: SimulationSettings, newton: NewtonSettings, group
-):
-    """From an unstable equilibrium (a saddle, e.g. a symmetric state that prefers to break
-    symmetry), kick 1 mm along its most unstable mode (the eigenvector of the smallest
-    eigenvalue of the free-DOF Hessian, the mode a dynamic perturbation grows fastest along) and
-    re-solve with the saddle-escaping Newton step; keep the result only if it is stable.
-
-    With a mirror ``group`` (the reduction the solve used), the kick is the part of the mode
-    that the largest possible subgroup keeps (the whole mode, for a non-degenerate one), and
-    the re-solve works on that subgroup's unknowns: by symmetric criticality its equilibria are
-    equilibria on all free DOFs, and the certificate is still taken on all of them. A state that
-    is unstable again is left the same way, at most once per subgroup level.
-
-    Returns (outcome, stability, note for the result)."""
-    mirrors = group = group or [(np.eye(3), np.arange(model.network.n_nodes))]
-    current = outcome
-    for _ in range(len(subgroups(group))):
-        model.use_dofmap(DofMap.identity(model.free))
-        hessian = model.free_system(current.q)
-        mode = lowest_mode(hessian)
-        if mode is None:
-            break
-        field, kept = _symmetric_kick(model, hessian, mode[1], group)
-        kick = current.q.copy()
-        kick[: field.size] += 1e-3 * field.ravel() / np.abs(field).max()
-        if len(kept) > 1:
-            model.use_dofmap(symmetric_dofmap(model.network, model.free, kept))
-        escape = replace(newton, escape_saddles=True, max_iterations=4 * newton.max_iterations)
-        left = solve_from_nearby(model, kick, escape)
-        if not left.converged:
-            break
-        left.iterations += current.iterations
-        current = left
-        left_stability = certify(model.free_system(left.q), settings.smallest_eigenvalue)
-        if left_stability.stable:
-            n = 3 * model.network.n_nodes
-            left.q[:n] = canonical_image(
-                model.positions(left.q), mirrors, model.network.node_lengths()
-            ).ravel()
-            model.commit(left.q)
-            left.reason += " (after leaving an unstable equilibrium along negative curvature)"
-            where = "all free DOFs" if len(kept) == 1 else model.dofs.description
-            return left, left_stability, f"; first equilibrium unstable, left it on {where}"
-        group = kept
-    model.commit(outcome.q)
-    return outcome, stability, "; equilibrium unstable, no stable state found next to it"
-
-
-def _symmetric_kick(model, hessian, direction: np.ndarray, group):
-    """(node field of the kick, the subgroup it keeps) from a free-DOF direction of negative
-    curvature (:func:`gridshell.mechanics.subsymmetry.most_symmetric_descent`)."""
-    free = model.free
-
-    def to_field(v):
-        full = np.zeros(model.n_dofs)
-        full[free] = v
-        return full[: model.n_position_dofs].reshape(-1, 3)
-
-    def curvature(field):
-        v = field.ravel()[free]
-        return float(v @ (hessian @ v))
-
-    if model.n_dofs != model.n_position_dofs:  # twist DOFs: no mirror reduction
-        return to_field(direction), group[:1]
-    return most_symmetric_descent(to_field(direction), curvature, group)
 
 
 def _same_topology(a: RodNetwork, b: RodNetwork) -> bool:
