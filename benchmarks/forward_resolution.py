@@ -43,7 +43,7 @@ BRANCH_TOL = 0.01
 class Instrumented:
     """Context manager counting and timing Hessian assemblies (element Hessians and their
     scatter into the system matrix) and factorisations (Cholesky, pivoted LU, negative-curvature
-    direction; with their triangular solves) by wrapping the library's functions; restores them
+    direction, lowest mode; with their triangular solves) by wrapping the library's functions; restores them
     on exit. Nested calls of one category count and time once (the outermost)."""
 
     def __init__(self):
@@ -87,6 +87,7 @@ class Instrumented:
             linalg.factor_symmetric,
             linalg.solve_pivoted,
             linalg.negative_curvature_direction,
+            linalg.lowest_mode,
         ):
             self._patch_function(function, "factorisation")
         for cls in (BandCholesky, linalg._DenseCholesky):
