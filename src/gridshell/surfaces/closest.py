@@ -51,11 +51,11 @@ def _bisect(g, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 def _secular_root(w: np.ndarray, shift: np.ndarray, lo: np.ndarray, hi: np.ndarray):
     """Root s in [lo, hi] of S(s) = Σ (w_i / (s + shift_i))² = 1 per row (w >= 0, S(lo) >= 1).
 
-    Newton on h(s) = S(s)^(-1/2) - 1, which is increasing and concave (a power mean of the
-    affine (s + shift_i) / w_i with exponent -2) and nearly linear: from lo, where h <= 0, its
-    iterates rise monotonically onto the root without passing it, in a few steps; a row stops
-    once its step is below round-off. Rows still moving after ``_SECULAR_NEWTON_STEPS`` are
-    finished by bisection.
+    Newton on h(s) = S(s)^(-1/2) - 1 = (Σ u_i^-2)^(-1/2) - 1 with u_i = (s + shift_i) / w_i
+    affine in s: increasing, concave (that norm-like function is concave in u > 0) and nearly
+    linear, so from lo, where h <= 0, the iterates rise monotonically onto the root without
+    passing it, in a few steps; a row stops once its step is below round-off. Rows still
+    moving after ``_SECULAR_NEWTON_STEPS`` are finished by bisection.
     """
     s = np.array(lo, dtype=float)
     todo = np.flatnonzero(s < hi)
