@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from gridshell.design.layout import GridLayout
@@ -208,8 +208,9 @@ def _bandwidth_order(n_nodes: int, rods: list[np.ndarray]) -> np.ndarray:
     pairs = [np.stack([r[:-1], r[1:]], axis=1) for r in rods if len(r) > 1]
     pairs += [np.stack([r[:-2], r[2:]], axis=1) for r in rods if len(r) > 2]
     ij = np.concatenate(pairs) if pairs else np.zeros((0, 2), dtype=np.int64)
-    graph = coo_matrix((np.ones(len(ij)), (ij[:, 0], ij[:, 1])), shape=(n_nodes, n_nodes))
-    return np.asarray(reverse_cuthill_mckee((graph + graph.T).tocsr(), symmetric_mode=True))
+    i, j = np.concatenate([ij[:, 0], ij[:, 1]]), np.concatenate([ij[:, 1], ij[:, 0]])
+    graph = csr_matrix((np.ones(len(i)), (i, j)), shape=(n_nodes, n_nodes))  # both directions
+    return np.asarray(reverse_cuthill_mckee(graph, symmetric_mode=True))
 
 
 def single_rod_network(start, end, n_edges: int, final_start=None, final_end=None) -> RodNetwork:
