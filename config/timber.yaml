@@ -5,26 +5,27 @@
 # Self-contained, so it gives the same study whether or not it is merged over
 # config/config.yaml:
 #   snakemake -c2 --configfile config/timber.yaml
-# Modest budgets: CMA-ES with 150 evaluations per design, the reference at 8 edges per cell.
+# The search starts from the paper's Table 2 design (its optimum for the paper's rod) and runs
+# CMA-ES with 150 evaluations; the final design is certified at the reference, 8 edges per cell.
 targets:
   hemisphere-lath:
     surface: {kind: hemisphere}
     rods: [10]
+    search: {start: paper}
   gaussian-lath:
     surface: {kind: gaussian}
     rods: [10]
+    search: {start: paper}
 run_targets: [hemisphere-lath, gaussian-lath]
 optimizers: [cmaes]
 seeds: [0]
 search:
-  refine: true
   threads: 2
   fitness:
     rod: {preset: timber-lath}
     utilisation_limit: 1.0
     max_total_iterations: 2000   # thin laths in the full model need more Newton iterations
   cmaes: {max_evaluations: 150, restarts: 0}
-  refinement: {max_evaluations: 2}
 reference:
   nodes_per_cell: 8
   snapshots: [0.0, 0.2, 1.0]

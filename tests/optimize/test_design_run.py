@@ -274,3 +274,23 @@ def test_cli_design_bad_input_exits_2_with_a_message(argv, named, tmp_path, caps
     assert stop.value.code == 2
     err = capsys.readouterr().err
     assert named in err.splitlines()[-1] and "Traceback" not in err
+
+
+def test_a_search_can_start_from_the_papers_design(tmp_path):
+    """start="paper": the first CMA-ES generation samples around the Table 2 design (its mean),
+    the history's configuration says so, and a target without a Table 2 design is refused."""
+    cma = CMAESSettings(population_size=4, sigma0=1e-6, max_evaluations=4)
+    out = run_design(
+        TARGET,
+        5,
+        "cmaes",
+        out=tmp_path / "paper.nc",
+        cmaes_settings=cma,
+        fitness_settings=FITNESS,
+        start="paper",
+    )
+    first = read_dataset(out.history_path).genes.values[0]
+    np.testing.assert_allclose(first, np.tile(TABLE2.genes, (4, 1)), atol=1e-4)
+    assert json.loads(read_history(out.history_path)[0])["start"] == "paper"
+    with pytest.raises(ValueError, match=r"start 'paper'.*14 rods"):
+        run_design(TARGET, 7, "cmaes", cmaes_settings=cma, fitness_settings=FITNESS, start="paper")

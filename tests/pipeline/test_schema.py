@@ -149,7 +149,7 @@ SECTIONS = [
 IDS = [s.key for s in SECTIONS]
 
 #: ``search`` keys that are arguments of run_design rather than settings fields.
-RUN_ARGUMENTS = {"refine": "refine", "certify": "certify", "threads": "workers"}
+RUN_ARGUMENTS = {"refine": "refine", "certify": "certify", "threads": "workers", "start": "start"}
 RUN_STUDY_DEFAULTS = {
     "certify": "the study certifies every design at the reference resolution; run_design only "
     "when asked",

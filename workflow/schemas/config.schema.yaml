@@ -77,6 +77,7 @@ definitions:
     properties:
       refine: {type: boolean}
       certify: {type: boolean}
+      start: {type: string, enum: [initial, paper]}
       threads: {type: integer, minimum: 1}
       fitness:
         type: object
@@ -169,6 +170,11 @@ properties:
         description: Choose and polish the final design at the reference resolution (gridshell.optimize.certify).
         type: boolean
         default: true
+      start:
+        description: "Where the search starts: the area-based initial guess (eqs. 19-20) or the paper's Table 2 design (its four targets with their parameters, 10 rods), e.g. to design other rods from the paper's optimum."
+        type: string
+        enum: [initial, paper]
+        default: initial
       threads:
         description: Cores (simulation worker processes) per inverse-design job.
         type: integer

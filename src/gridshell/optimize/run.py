@@ -1,7 +1,8 @@
 """A complete inverse-design run: optimiser + Fig. 8 fitness + history, resumable, then refinement.
 
 :func:`run_design` seeds the optimiser (GA or CMA-ES) with the area-based initial chromosome
-(clipped to the gene bounds), evaluates generation after generation with a
+or the paper's Table 2 design (``start``, :func:`~gridshell.optimize.run_settings.start_genes`;
+clipped to the gene bounds), evaluates generation after generation with a
 :class:`~gridshell.optimize.evaluation.FitnessEvaluator`, and rewrites the history file
 (:mod:`gridshell.optimize.history`) after each one. The best design is then optionally refined
 (:mod:`gridshell.optimize.refine`), re-simulated, and its simulation dataset written beside
@@ -28,7 +29,6 @@ import numpy as np
 
 from gridshell.design.design import Design
 from gridshell.design.genes import check_rods_per_direction, gene_names
-from gridshell.design.initial_guess import initial_genes
 from gridshell.io import simulation_dataset, to_json, write_dataset
 from gridshell.optimize.certify import CertifyOutcome, CertifySettings, certify
 from gridshell.optimize.cmaes import CMAESSettings
@@ -49,10 +49,12 @@ from gridshell.optimize.refine import refine as refine_design
 from gridshell.optimize.run_settings import (
     OPTIMIZERS,
     OptimizerName,
+    StartPoint,
     config_differences,
     gene_bounds,
     optimizer_settings,
     run_config,
+    start_genes,
 )
 from gridshell.simulation import simulate
 from gridshell.surfaces import Target
@@ -185,6 +187,7 @@ def run_design(
     refine_settings: RefineSettings | None = None,
     certify: bool = False,
     certify_settings: CertifySettings | None = None,
+    start: StartPoint = "initial",
 ) -> DesignOutcome:
     """Inverse design of ``target`` with ``n`` rods per direction (see the module docstring).
 
@@ -221,6 +224,11 @@ def run_design(
         :class:`CertifySettings`); the outcome's fitness and verdict are then those at the
         reference, and the design's dataset is simulated there. Like the refinement, not part
         of the configuration a resumed run must match.
+    start : {"initial", "paper"}
+        Where the search starts: the area-based initial guess (eqs. 19-20), or the paper's
+        Table 2 design (its four targets with their parameters and 10 rods only), e.g. to
+        design other rods than the paper's from the paper's optimum. Part of the configuration
+        a resumed run must match (when not "initial").
 
     Returns
     -------
@@ -233,7 +241,9 @@ def run_design(
     fitness_settings = fitness_settings or FitnessSettings()
     names = gene_names(n, target.symmetric)
     lower, upper = gene_bounds(names, fitness_settings.constraints)
-    config = to_json(run_config(target, n, optimizer, seed, settings, fitness_settings))
+    begin = start_genes(target, n, fitness_settings.final_angle_reading, start)
+    config = run_config(target, n, optimizer, seed, settings, fitness_settings)
+    config = to_json(config if start == "initial" else config | {"start": start})
     attrs = {
         "target_name": target.name,
         "target_kind": target.kind,
@@ -261,10 +271,7 @@ def run_design(
         )
     with FitnessEvaluator(target, n, fitness_settings, workers) as evaluator:
         if state is None:
-            start = np.clip(
-                initial_genes(target, n, fitness_settings.final_angle_reading), lower, upper
-            )
-            opt = OPTIMIZERS[optimizer](lower, upper, settings, seed, start)
+            opt = OPTIMIZERS[optimizer](lower, upper, settings, seed, np.clip(begin, lower, upper))
         else:
             opt = _restore(optimizer, state, evaluator)
         graded = (

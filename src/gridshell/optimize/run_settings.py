@@ -1,25 +1,31 @@
 """What defines a design run: the optimisers and their default settings, the CMA-ES step for the
-rod count, the genes' box bounds, and the configuration a history records (a resumed run must
-have the same)."""
+rod count, the genes' box bounds, the chromosome a search starts from, and the configuration a
+history records (a resumed run must have the same)."""
 
 from __future__ import annotations
 
 import json
 from dataclasses import asdict, replace
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
 from gridshell.design.constraints import ConstraintSettings
+from gridshell.design.design import paper_design
 from gridshell.design.genes import half_count
+from gridshell.design.initial_guess import initial_genes
 from gridshell.optimize.cmaes import CMAES, CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings, GeneticAlgorithm
 from gridshell.optimize.protocol import AskTellOptimiser
+from gridshell.surfaces import PAPER_TARGETS, Target, paper_target
 
 #: Optimisers a design run can use: "ga" the paper's genetic algorithm, "cmaes" CMA-ES.
 OptimizerName = Literal["ga", "cmaes"]
 OPTIMIZERS: dict[OptimizerName, type[AskTellOptimiser]] = {"ga": GeneticAlgorithm, "cmaes": CMAES}
+#: Where a search starts: the area-based initial guess or the paper's Table 2 design.
+StartPoint = Literal["initial", "paper"]
+START_POINTS: tuple[str, ...] = get_args(StartPoint)
 
 
 def gene_bounds(names, constraints: ConstraintSettings) -> tuple[np.ndarray, np.ndarray]:
@@ -109,3 +115,23 @@ def optimizer_settings(optimizer: OptimizerName, n: int, ga_settings, cmaes_sett
         return ga_settings or defaults
     settings = cmaes_settings or defaults
     return replace(settings, sigma0=rod_scaled_sigma0(settings.sigma0, n))
+
+
+def start_genes(target: Target, n: int, reading, start: StartPoint) -> np.ndarray:
+    """The chromosome a search starts from: the area-based initial guess (eqs. 19-20) or the
+    paper's Table 2 design; ValueError for a target or rod count the paper has no design for."""
+    if start == "initial":
+        return initial_genes(target, n, reading)
+    if start != "paper":
+        raise ValueError(f"start: unknown start {start!r} (valid: {', '.join(START_POINTS)})")
+    if (
+        n != 5
+        or target.kind not in PAPER_TARGETS
+        or target.params != paper_target(target.kind).params
+    ):
+        raise ValueError(
+            f"start 'paper': the paper's Table 2 designs are for its four targets with their "
+            f"parameters and 10 rods; target {target.name!r} is a {target.kind} with "
+            f"{2 * n} rods"
+        )
+    return paper_design(target.kind, reading).genes

@@ -24,7 +24,7 @@ from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings
 from gridshell.optimize.refine import RefineSettings
-from gridshell.optimize.run_settings import OPTIMIZERS
+from gridshell.optimize.run_settings import OPTIMIZERS, start_genes
 from gridshell.simulation import SimulationSettings
 from gridshell.solvers.static import StaticSettings
 from gridshell.surfaces import PAPER_TARGETS, Target, paper_target, target_from_config
@@ -226,6 +226,14 @@ def check_config(config: Mapping) -> None:
             where = f"{where} ({rods} rods)"
             fitness = _checked(f"{where}.fitness", fitness_settings, s)
             _check_rod_carries_target(f"{where}.fitness.rod", fitness, target(config, name))
+            _checked(
+                f"{where}.start",
+                start_genes,
+                target(config, name),
+                rods_per_direction(rods),
+                fitness.final_angle_reading,
+                s["start"],
+            )
             _checked(f"{where}.ga", ga_settings, s)
             _checked(f"{where}.cmaes", cmaes_settings, s)
             _checked(f"{where}.refinement", refine_settings, s)

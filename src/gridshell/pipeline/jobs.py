@@ -65,6 +65,7 @@ def design_job(
         refine_settings=refine_settings(s),
         certify=s["certify"],
         certify_settings=certify_settings(config, s),
+        start=s["start"],
     )
     os.replace(best_path(work), best_path(history_out))
     os.replace(work, history_out)
