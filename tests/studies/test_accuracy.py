@@ -90,6 +90,23 @@ def test_failed_run_is_recorded_not_dropped(ds):
     assert not int(ds.on_front[0, run]) and not int(ds.on_front_fitness[0, run])
 
 
+def test_the_choice_reads_the_fitness_error_of_the_measure_asked_for(ds):
+    """Only the station error of the default run is pushed over the threshold: the node choice
+    keeps it where it qualifies, the station choice never picks it."""
+    default = int(ds.default_run)
+    ds["max_distance"][0, :] = 0.0
+    ds["fitness_rel_error"][0, :] = 0.0
+    ds["station_fitness_rel_error"][0, :] = 0.0
+    ds["station_fitness_rel_error"][0, default] = 1.0
+    ok = ds.status.values[0] == OK
+    cheapest = int(np.flatnonzero(ok)[np.argmin(ds.wall_time.values[0, ok])])
+    ds["wall_time"][0, default] = 0.5 * float(ds.wall_time[0, cheapest])  # the cheapest now
+    assert choose_default(ds, 1.0, 0.1) == default
+    assert choose_default(ds, 1.0, 0.1, measure="station") not in (None, default)
+    with pytest.raises(ValueError, match="unknown fitness measure 'mean'"):
+        choose_default(ds, measure="mean")
+
+
 def test_front_and_choice_never_contain_failed_or_nan(ds):
     # make the cheapest ok run fail: it must leave the front and the choice, without NaN
     ok = np.flatnonzero(ds.status.values[0] == OK)

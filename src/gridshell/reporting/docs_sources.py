@@ -177,29 +177,35 @@ THRESHOLDS = ((1e-3, 1e-2), (1e-3, 2e-2), (1e-3, 5e-2), (1e-3, float("inf")), (2
 
 
 def _accuracy_thresholds(path: Path) -> str:
-    """The cheapest setting within other thresholds, on every rankable target."""
+    """The cheapest setting within other thresholds, on every rankable target, with the
+    fitness error of the node mean (the paper's) and of the station mean."""
     import pandas as pd
     import xarray as xr
 
-    from gridshell.studies.accuracy import choose_default
+    from gridshell.studies.accuracy import FITNESS_ERRORS, choose_default
 
     ds = xr.load_dataset(path)
     rankable = [str(t) for t, r in zip(ds.target.values, ds.rankable.values, strict=True) if r]
     rows = []
-    for distance, rtol in THRESHOLDS:
-        run = choose_default(ds, distance, rtol)
-        row = {"max dist [mm]": 1e3 * distance, "fitness err [%]": 1e2 * rtol}
-        row["cheapest setting"] = "none" if run is None else str(ds.label.values[run])
-        for t in rankable:
-            sel = ds.sel(target=t)
-            for label, var, scale in (
-                ("wall [ms]", "wall_time", 1e3),
-                ("max dist [mm]", "max_distance", 1e3),
-                ("fitness err [%]", "fitness_rel_error", 1e2),
-            ):
-                value = float("nan") if run is None else scale * float(sel[var][run])
-                row[f"{t} {label}"] = value
-        rows.append(row)
+    for measure, error in FITNESS_ERRORS.items():
+        for distance, rtol in THRESHOLDS:
+            run = choose_default(ds, distance, rtol, measure=measure)
+            row = {
+                "fitness": measure,
+                "max dist [mm]": 1e3 * distance,
+                "fitness err [%]": 1e2 * rtol,
+                "cheapest setting": "none" if run is None else str(ds.label.values[run]),
+            }
+            for t in rankable:
+                sel = ds.sel(target=t)
+                for label, var, scale in (
+                    ("wall [ms]", "wall_time", 1e3),
+                    ("max dist [mm]", "max_distance", 1e3),
+                    ("fitness err [%]", error, 1e2),
+                ):
+                    value = float("nan") if run is None else scale * float(sel[var][run])
+                    row[f"{t} {label}"] = value
+            rows.append(row)
     return pd.DataFrame(rows).to_markdown(index=False, floatfmt=".4g")
 
 

@@ -30,6 +30,7 @@ The figures and the files written are in :mod:`gridshell.reporting.accuracy_plot
 """
 
 from gridshell.studies.accuracy.analysis import (
+    FITNESS_ERRORS,
     annotate,
     choose_default,
     chosen_table,
@@ -69,6 +70,7 @@ __all__ = [
     "BOOLEAN_FLAGS",
     "DEFAULT_SETTING",
     "FAILED",
+    "FITNESS_ERRORS",
     "KNOBS",
     "KNOB_LABELS",
     "OK",

@@ -50,12 +50,18 @@ def pareto_front(cost, error, valid=None, resolution: float = 0.0) -> np.ndarray
     return front
 
 
-def _eligible(ds: xr.Dataset, max_distance: float, fitness_rtol: float) -> xr.DataArray:
+#: The relative fitness error variable of each fitness measure (node mean, station mean).
+FITNESS_ERRORS = {"node": "fitness_rel_error", "station": "station_fitness_rel_error"}
+
+
+def _eligible(
+    ds: xr.Dataset, max_distance: float, fitness_rtol: float, measure: str = "node"
+) -> xr.DataArray:
     """(target, run): ok, within both thresholds (NaN compares False)."""
     return (
         (ds.status == OK)
         & (ds.max_distance <= max_distance)
-        & (ds.fitness_rel_error <= fitness_rtol)
+        & (ds[FITNESS_ERRORS[measure]] <= fitness_rtol)
     )
 
 
@@ -64,19 +70,25 @@ def choose_default(
     max_distance: float | None = None,
     fitness_rtol: float | None = None,
     targets=None,
+    measure: str = "node",
 ) -> int | None:
     """Index along ``run`` of the cheapest setting that is ok with max node distance at most
     ``max_distance`` (m) and relative fitness error at most ``fitness_rtol`` on every target of
     ``targets`` (default: the targets the optimiser can rank, ``rankable``; all if none is);
     cost: the sum of the median wall times over those targets. None if no setting qualifies.
-    Thresholds default to the study's (dataset attributes)."""
+    Thresholds default to the study's (dataset attributes); ``measure`` names the fitness
+    whose error counts (``"node"``, the paper's mean, or ``"station"``)."""
+    if measure not in FITNESS_ERRORS:
+        raise ValueError(
+            f"unknown fitness measure {measure!r}; expected one of {list(FITNESS_ERRORS)}"
+        )
     max_distance = float(ds.attrs["max_distance_m"] if max_distance is None else max_distance)
     fitness_rtol = float(ds.attrs["fitness_rtol"] if fitness_rtol is None else fitness_rtol)
     if targets is None:
         rankable = [str(t) for t, r in zip(ds.target.values, ds.rankable.values, strict=True) if r]
         targets = rankable or [str(t) for t in ds.target.values]
     sub = ds.sel(target=list(targets))
-    good = _eligible(sub, max_distance, fitness_rtol).all("target").values
+    good = _eligible(sub, max_distance, fitness_rtol, measure).all("target").values
     if not good.any():
         return None
     cost = sub.wall_time.sum("target").values
