@@ -71,3 +71,26 @@ def test_peak_bending_stress_and_thrust_match_elastica(ratio):
     assert stresses.max_utilisation == pytest.approx(
         (bending + section.EI[0] * w**2 / section.area) / 1e7, rel=2e-3
     )
+
+
+def test_a_lath_buckles_about_its_weak_axis_and_swapping_its_sides_costs_b_over_h_squared():
+    """A b x h lath (b = 2 h) pushed up buckles out of the grid's plane about its weak axis.
+    Swapped (h = 2 b) the same elastica is (b/h)^2 = 4 times stiffer and no longer stable:
+    bending in the plane, now the weak axis, is cheaper (the pinned arch's swing about its
+    end-to-end axis is a zero mode, so the weak-axis state is stable only to round-off)."""
+    shapes = []
+    for width, height in ((0.004, 0.002), (0.002, 0.004)):
+        section = Section(shape="rectangle", width=width, height=height)
+        shift = 0.1
+        net = single_rod_network(
+            [0, 0, 0], [1, 0, 0], 40, final_start=[shift, 0, 0], final_end=[1 - shift, 0, 0]
+        )
+        settings = SimulationSettings(section=section, force_rtol=1e-9, smallest_eigenvalue=True)
+        result = simulate_network(net, settings)
+        assert result.converged and result.model == "full", result.reason
+        shapes.append(result)
+    weak, strong = shapes
+    assert strong.energies["bend"] / weak.energies["bend"] == pytest.approx(4.0, rel=1e-3)
+    np.testing.assert_allclose(strong.positions, weak.positions, atol=1e-4)
+    assert weak.positions[:, 2].max() == pytest.approx(elastica_height(0.8), rel=5e-3)
+    assert abs(weak.stability.min_eigenvalue) < 1e-9 < -1e6 * strong.stability.min_eigenvalue
