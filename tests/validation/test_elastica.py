@@ -93,4 +93,5 @@ def test_a_lath_buckles_about_its_weak_axis_and_swapping_its_sides_costs_b_over_
     assert strong.energies["bend"] / weak.energies["bend"] == pytest.approx(4.0, rel=1e-3)
     np.testing.assert_allclose(strong.positions, weak.positions, atol=1e-4)
     assert weak.positions[:, 2].max() == pytest.approx(elastica_height(0.8), rel=5e-3)
-    assert abs(weak.stability.min_eigenvalue) < 1e-9 < -1e6 * strong.stability.min_eigenvalue
+    assert abs(weak.stability.min_eigenvalue) < 1e-9
+    assert strong.stability.min_eigenvalue < -1e-3
