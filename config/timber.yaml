@@ -6,7 +6,8 @@
 # config/config.yaml:
 #   snakemake -c2 --configfile config/timber.yaml
 # The search starts from the paper's Table 2 design (its optimum for the paper's rod) and runs
-# CMA-ES with 150 evaluations; the final design is certified at the reference, 8 edges per cell.
+# CMA-ES with 60 evaluations; the final design is the better of its two best at the reference,
+# 8 edges per cell.
 targets:
   hemisphere-lath:
     surface: {kind: hemisphere}
@@ -25,7 +26,8 @@ search:
     rod: {preset: timber-lath}
     utilisation_limit: 1.0
     max_total_iterations: 2000   # thin laths in the full model need more Newton iterations
-  cmaes: {max_evaluations: 150, restarts: 0}
+  cmaes: {max_evaluations: 60, restarts: 0}
+  certification: {candidates: 2, max_iterations: 0}   # the full model has no sensitivities
 reference:
   nodes_per_cell: 8
   snapshots: [0.0, 0.2, 1.0]
