@@ -43,8 +43,8 @@ BRANCH_TOL = 0.01
 class Instrumented:
     """Context manager counting and timing Hessian assemblies (element Hessians and their
     scatter into the system matrix) and factorisations (Cholesky, pivoted LU, negative-curvature
-    direction, lowest mode; with their triangular solves) by wrapping the library's functions; restores them
-    on exit. Nested calls of one category count and time once (the outermost)."""
+    direction, lowest mode; with their triangular solves) by wrapping the library's functions;
+    restores them on exit. Nested calls of one category count and time once (the outermost)."""
 
     def __init__(self):
         self.count = {"assembly": 0, "factorisation": 0}
