@@ -17,18 +17,19 @@ Requests, per rule, over its measured jobs:
 - ``mem_mb``: ``MEMORY_FACTOR`` x the peak resident memory (all processes of the job), rounded
   up to 250 MB. A design job with ``t`` simulation workers asks ``base + t x per_worker``: base
   from the one-worker design jobs (simulations in the job's own process), per worker from the
-  peak of the smoke study's two-worker design jobs above that base.
+  smoke study's two-worker design jobs (see :func:`design_memory`).
 - Design jobs of the paper's GA (config/paper.yaml): at most population x (generations + 1)
   simulations, each at the largest CPU seconds per simulation measured for that design in the
   default study, spread over paper.yaml's threads.
 
     python profiles/slurm/sizing.py collect RUN_DIR --out measured/default.csv --note "..."
-    python profiles/slurm/sizing.py table --default A.csv --workers B.csv [--write]
+    python profiles/slurm/sizing.py table [--default A.csv ...] [--workers B.csv] [--write]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 import sys
@@ -41,6 +42,11 @@ import yaml
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 README = HERE / "README.md"
+MEASURED = HERE / "measured"
+# The committed measurements: the default study, then jobs measured again after a config change
+# (replacing the same jobs), and the smoke study (two workers per design job).
+DEFAULT_RUNS = (MEASURED / "default.csv", MEASURED / "default-26-rods.csv")
+WORKERS_RUN = MEASURED / "smoke.csv"
 BLOCK = re.compile(r"(<!-- sizing -->\n).*?(<!-- end sizing -->)", re.DOTALL)
 RUNTIME_FACTOR = 2.0
 MEMORY_FACTOR = 1.5
@@ -69,7 +75,9 @@ def rule_threads(rules_dir: Path = ROOT / "workflow" / "rules") -> dict[str, str
 
 def collect(run: Path) -> pd.DataFrame:
     """One row per benchmarked job of the run in ``run``: rule, job, wall and CPU seconds,
-    peak resident memory [MB], threads, and for design jobs the simulations."""
+    peak resident memory [MB], threads, and for design jobs the simulations and the search's
+    rod edges per grid cell. A resumed design job is left out: its benchmark covers only its
+    last session, its simulations all of them."""
     threads = rule_threads(run / "workflow" / "rules")
     rows = []
     for tsv in sorted((run / "results" / "benchmarks").rglob("*.tsv")):
@@ -85,12 +93,17 @@ def collect(run: Path) -> pd.DataFrame:
             "max_rss_mb": float(bench["max_rss"]),
             "threads": threads[rule],
             "simulations": None,
+            "nodes_per_cell": None,
         }
         if rule == "inverse_design":
             log = (run / "results" / "logs" / "design" / f"{tsv.stem}.log").read_text()
+            if "resuming from" in log:
+                continue
             row["threads"] = WORKERS.search(log).group(1)
             with xr.open_dataset(run / "results" / "design" / f"{tsv.stem}.nc") as ds:
                 row["simulations"] = int(ds.n_simulations.values[-1])
+                fitness = json.loads(ds.attrs["settings"])["fitness"]
+                row["nodes_per_cell"] = fitness["simulation"]["nodes_per_cell"]
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -105,16 +118,22 @@ def memory_mb(rss_mb: float) -> int:
 
 
 def design_memory(default: pd.DataFrame, workers: pd.DataFrame) -> tuple[int, int]:
-    """(base, per worker) [MB] of the design jobs' request ``base + threads x per_worker``."""
+    """(base, per worker) [MB] of the design jobs' request ``base + threads x per_worker``.
+
+    Base: the largest one-worker design job. A worker process holds its own copy of the
+    library and of one simulation, so its memory grows with the grid like the base: per worker
+    is the largest one-worker job times the worker's share measured in ``workers`` (a design
+    job there with t workers against the same design with one worker here:
+    (peak_t - peak_1) / (t x peak_1)).
+    """
     designs = pd.concat([default, workers])
     designs = designs[designs.rule == "inverse_design"].astype({"threads": int})
-    one = designs[designs.threads == 1]
-    many = designs[designs.threads > 1]
+    one = designs[designs.threads == 1].groupby("job").max_rss_mb.max()
+    many = designs[(designs.threads > 1) & designs.job.isin(one.index)]
     if one.empty or many.empty:
-        raise ValueError("need design jobs with one worker and with several workers")
-    base = one.max_rss_mb.max()
-    per_worker = ((many.max_rss_mb - base) / many.threads).max()
-    return memory_mb(base), _up(MEMORY_FACTOR * per_worker, 50)
+        raise ValueError("need design jobs with one worker and the same with several workers")
+    share = ((many.max_rss_mb - one[many.job].values) / (many.threads * one[many.job].values)).max()
+    return memory_mb(one.max()), _up(MEMORY_FACTOR * share * one.max(), 50)
 
 
 def requests(default: pd.DataFrame, workers: pd.DataFrame) -> pd.DataFrame:
@@ -154,10 +173,13 @@ def paper_designs(default: pd.DataFrame, workers: pd.DataFrame, paper: dict) -> 
     base, per_worker = design_memory(default, workers)
     designs = default[default.rule == "inverse_design"].copy()
     designs["design"] = designs.job.str.replace(r"_(cmaes|ga)_s\d+$", "", regex=True)
-    per_sim = (designs.cpu_s / designs.simulations).groupby(designs.design).max()
+    designs["per_sim"] = designs.cpu_s / designs.simulations
+    worst = designs.sort_values("per_sim").groupby("design").last()
+    per_sim = worst.per_sim
     return pd.DataFrame(
         {
             "design (target_rods)": per_sim.index,
+            "edges per cell (measured)": worst.nodes_per_cell.astype(int).values,
             "CPU per simulation [s]": per_sim.values,
             "simulations at most": budget,
             "threads": threads,
@@ -185,8 +207,14 @@ def main(argv=None) -> int:
     col.add_argument("--out", type=Path, required=True)
     col.add_argument("--note", required=True, help="what ran: command, commit, machine, date")
     tab = sub.add_parser("table", help="requests from the measurements (Markdown)")
-    tab.add_argument("--default", type=Path, required=True, help="CSV of the default study")
-    tab.add_argument("--workers", type=Path, required=True, help="CSV of the smoke study")
+    tab.add_argument(
+        "--default",
+        type=Path,
+        nargs="+",
+        default=list(DEFAULT_RUNS),
+        help="CSVs of the default study; a later file's job replaces an earlier one's",
+    )
+    tab.add_argument("--workers", type=Path, default=WORKERS_RUN, help="CSV of the smoke study")
     tab.add_argument("--write", action="store_true", help=f"rewrite the block in {README}")
     args = parser.parse_args(argv)
     if args.command == "collect":
@@ -203,15 +231,19 @@ def main(argv=None) -> int:
     return 0
 
 
-def table_text(default_csv: Path, workers_csv: Path) -> str:
+def read(*paths: Path) -> pd.DataFrame:
+    """The measurements in ``paths``; a job (rule and job name) in a later file replaces the
+    same job of an earlier one."""
+    jobs = pd.concat([pd.read_csv(p, comment="#", dtype={"threads": str}) for p in paths])
+    return jobs.drop_duplicates(["rule", "job"], keep="last").reset_index(drop=True)
+
+
+def table_text(default_csvs: list[Path], workers_csv: Path) -> str:
     """The README block: provenance (the measurement files' first lines) and both tables."""
-    default, workers = (
-        pd.read_csv(p, comment="#", dtype={"threads": str}) for p in (default_csv, workers_csv)
-    )
+    default, workers = read(*default_csvs), read(workers_csv)
+    sources = [*default_csvs, workers_csv]
     paper = yaml.safe_load((ROOT / "config" / "paper.yaml").read_text())
-    notes = "; ".join(
-        p.read_text().splitlines()[0].lstrip("# ") for p in (default_csv, workers_csv)
-    )
+    notes = "; ".join(p.read_text().splitlines()[0].lstrip("# ") for p in sources)
     return render(default, workers, paper, f"*Generated by `sizing.py table` from: {notes}.*")
 
 

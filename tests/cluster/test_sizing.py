@@ -2,6 +2,7 @@
 benchmarks, and that the rules' resources and the profile's README equal the measured sizes."""
 
 import importlib.util
+import json
 import re
 from pathlib import Path
 
@@ -12,7 +13,6 @@ import xarray as xr
 
 ROOT = Path(__file__).resolve().parents[2]
 PROFILE = ROOT / "profiles" / "slurm"
-MEASURED = PROFILE / "measured"
 
 _spec = importlib.util.spec_from_file_location("sizing", PROFILE / "sizing.py")
 sizing = importlib.util.module_from_spec(_spec)
@@ -34,14 +34,18 @@ def test_memory_is_one_and_a_half_the_peak_rounded_to_250_mb():
 
 def _jobs(rows):
     columns = ["rule", "job", "wall_s", "cpu_s", "max_rss_mb", "threads", "simulations"]
-    return pd.DataFrame(rows, columns=columns).astype({"threads": str})
+    jobs = pd.DataFrame(rows, columns=columns).astype({"threads": str})
+    return jobs.assign(nodes_per_cell=[4 if r == "inverse_design" else None for r in jobs.rule])
 
 
 def test_design_memory_is_a_base_plus_a_share_per_worker():
     one = _jobs([["inverse_design", "a_10_cmaes_s0", 10, 9, 400, "1", 100]])
     two = _jobs([["inverse_design", "a_10_cmaes_s0", 10, 18, 1000, "2", 100]])
-    assert sizing.design_memory(one, two) == (750, 450)  # 1.5 x 400; 1.5 x (1000 - 400) / 2
-    with pytest.raises(ValueError, match="one worker and with several"):
+    # base 1.5 x 400; a worker's share (1000 - 400) / (2 x 400) = 0.75 of the largest base
+    assert sizing.design_memory(one, two) == (750, 450)
+    big = _jobs([["inverse_design", "b_26_cmaes_s0", 10, 9, 800, "1", 100]])
+    assert sizing.design_memory(pd.concat([one, big]), two) == (1250, 900)
+    with pytest.raises(ValueError, match="one worker and the same with several"):
         sizing.design_memory(one, one)
 
 
@@ -58,6 +62,7 @@ def test_paper_designs_scale_the_measured_cpu_per_simulation_to_the_ga_budget():
     table = sizing.paper_designs(default, workers, paper)
     assert list(table["design (target_rods)"]) == ["a_10"]
     assert table["CPU per simulation [s]"].iloc[0] == 0.3  # the larger of 0.2 and 0.3
+    assert table["edges per cell (measured)"].iloc[0] == 4
     assert table["simulations at most"].iloc[0] == 1000
     # 2 x (1000 x 0.3 / 4 + 30) s = 210 s -> 5 min; memory 750 + 4 x 450
     assert table["runtime [min]"].iloc[0] == 5
@@ -79,20 +84,34 @@ def test_collect_reads_benchmarks_logs_and_histories(tmp_path):
     ):
         (bench / folder).mkdir(parents=True)
         (bench / folder / f"{stem}.tsv").write_text(header + values)
-    (tmp_path / "results" / "logs" / "design").mkdir(parents=True)
-    (tmp_path / "results" / "logs" / "design" / "a_10_cmaes_s0.log").write_text(
-        "design run: target a, 10 rods, optimizer cmaes, seed 0, budget x, 2 worker(s)\n"
-    )
+    (bench / "design" / "b_10_cmaes_s0.tsv").write_text(header + values)
+    logs = tmp_path / "results" / "logs" / "design"
+    logs.mkdir(parents=True)
+    start = "design run: target a, 10 rods, optimizer cmaes, seed 0, budget x, 2 worker(s)\n"
+    (logs / "a_10_cmaes_s0.log").write_text(start)
+    (logs / "b_10_cmaes_s0.log").write_text(start + "resuming from x after generation 3\n")
     (tmp_path / "results" / "design").mkdir()
-    xr.Dataset({"n_simulations": ("generation", np.array([4, 9]))}).to_netcdf(
-        tmp_path / "results" / "design" / "a_10_cmaes_s0.nc"
-    )
-    jobs = sizing.collect(tmp_path).set_index("rule")
+    settings = json.dumps({"fitness": {"simulation": {"nodes_per_cell": 2}}})
+    xr.Dataset(
+        {"n_simulations": ("generation", np.array([4, 9]))}, attrs={"settings": settings}
+    ).to_netcdf(tmp_path / "results" / "design" / "a_10_cmaes_s0.nc")
+    jobs = sizing.collect(tmp_path)
+    assert list(jobs.job) == ["a_10_cmaes_s0", "a_10"]  # the resumed design job is left out
+    jobs = jobs.set_index("rule")
     assert jobs.loc["inverse_design", "threads"] == "2"
     assert jobs.loc["inverse_design", "simulations"] == 9
+    assert jobs.loc["inverse_design", "nodes_per_cell"] == 2
     assert jobs.loc["inverse_design", "cpu_s"] == 20.0
     assert jobs.loc["initial_guess", "threads"] == "1"
     assert jobs.loc["initial_guess", "max_rss_mb"] == 300.0
+
+
+def test_a_later_measurement_replaces_the_same_job(tmp_path):
+    first, second = tmp_path / "a.csv", tmp_path / "b.csv"
+    first.write_text("# first\nrule,job,cpu_s,threads\nx,j1,1.0,1\nx,j2,2.0,1\n")
+    second.write_text("# second\nrule,job,cpu_s,threads\nx,j2,5.0,1\n")
+    jobs = sizing.read(first, second).set_index("job")
+    assert jobs.cpu_s.to_dict() == {"j1": 1.0, "j2": 5.0}
 
 
 def _rule_resources() -> dict[str, dict[str, str]]:
@@ -109,10 +128,7 @@ def _rule_resources() -> dict[str, dict[str, str]]:
 
 @pytest.fixture(scope="module")
 def measured():
-    return (
-        pd.read_csv(MEASURED / "default.csv", comment="#", dtype={"threads": str}),
-        pd.read_csv(MEASURED / "smoke.csv", comment="#", dtype={"threads": str}),
-    )
+    return sizing.read(*sizing.DEFAULT_RUNS), sizing.read(sizing.WORKERS_RUN)
 
 
 def test_rules_request_the_measured_sizes(measured):
@@ -134,8 +150,7 @@ def test_readme_shows_the_measured_sizes():
     text = (PROFILE / "README.md").read_text()
     block = sizing.BLOCK.search(text)
     assert block, "profiles/slurm/README.md lacks the <!-- sizing --> block"
-    expected = sizing.table_text(MEASURED / "default.csv", MEASURED / "smoke.csv")
+    expected = sizing.table_text(list(sizing.DEFAULT_RUNS), sizing.WORKERS_RUN)
     assert block[0] == f"<!-- sizing -->\n{expected}<!-- end sizing -->", (
-        "run: python profiles/slurm/sizing.py table --default profiles/slurm/measured/"
-        "default.csv --workers profiles/slurm/measured/smoke.csv --write"
+        "run: python profiles/slurm/sizing.py table --write"
     )

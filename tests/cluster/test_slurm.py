@@ -122,6 +122,12 @@ def finish(proc: subprocess.Popen) -> tuple[int, str]:
     return proc.returncode, out
 
 
+def excerpt(out: str) -> str:
+    """What a failed run said: from its first traceback or error on, else its last lines."""
+    found = [i for i in (out.find("Traceback"), out.find("Error in rule")) if i >= 0]
+    return out[min(found) :][:6000] if found else out[-3000:]
+
+
 def generations(history: Path) -> int:
     """Complete generations in a design history (0 while it cannot be read)."""
     try:
@@ -136,7 +142,7 @@ def local_run(tmp_path_factory):
     """The smoke study run locally (snakemake -c2): the values to match."""
     folder = workflow_copy(tmp_path_factory.mktemp("local") / "wf")
     code, out = finish(snakemake(folder, "-c2", *SMOKE))
-    assert code == 0, out[-3000:]
+    assert code == 0, excerpt(out)
     return folder
 
 
@@ -165,7 +171,7 @@ def slurm_run(cluster, local_run, tmp_path_factory):
     kept = sorted(partial.glob(f"{CANCELLED}-*.nc"))
     at_cancel = generations(kept[0]) if kept else 0
     second_code, second = finish(snakemake(folder, *SLURM, env=cluster))
-    assert second_code == 0, second[-3000:]
+    assert second_code == 0, excerpt(second)
     return {
         "folder": folder,
         "first": (first_code, first),
@@ -209,7 +215,7 @@ def test_status_comes_from_squeue_without_accounting(slurm_run, cluster):
 
 def test_cancelled_design_job_resumes_from_its_last_generation(slurm_run, local_run):
     code, first = slurm_run["first"]
-    assert code != 0 and f"SLURM-job '{slurm_run['job']}' failed" in first, first[-3000:]
+    assert code != 0 and f"SLURM-job '{slurm_run['job']}' failed" in first, excerpt(first)
     n = slurm_run["generations_at_cancel"]
     with xr.open_dataset(local_run / f"results/design/{CANCELLED}.nc") as whole:
         total = whole.sizes["generation"]

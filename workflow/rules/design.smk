@@ -11,8 +11,8 @@ rule inverse_design:
         "../envs/gridshell.yaml"
     threads: search_threads
     resources:
-        runtime=10,
-        mem_mb=lambda wildcards, threads: 750 + 450 * threads,
+        runtime=15,
+        mem_mb=lambda wildcards, threads: 1000 + 1200 * threads,
     params:
         settings=run_params,
         partial_dir=f"{RESULTS}/design/partial",
