@@ -181,25 +181,25 @@ def slurm_run(cluster, local_run, tmp_path_factory):
     }
 
 
-def test_every_job_went_through_sbatch(slurm_run):
-    """Every rule of the smoke study ran as SLURM jobs (their sbatch logs are kept), and the
-    second invocation finished the study."""
+def local_jobs(folder: Path) -> list[str]:
+    """The rule of every job a local run executed (its Snakemake log), the target rule aside."""
+    log = max((folder / ".snakemake" / "log").glob("*.snakemake.log")).read_text()
+    rules = re.findall(r"^local(?:rule|checkpoint) (\w+):$", log, re.MULTILINE)
+    return [rule for rule in rules if rule != "all"]
+
+
+def test_every_job_went_through_sbatch(slurm_run, local_run):
+    """Every rule that the local run executed ran as SLURM jobs (their sbatch logs are kept),
+    at least as many jobs as there, and the second invocation finished the study."""
     folder = slurm_run["folder"]
-    rules = {p.name.removeprefix("rule_") for p in (folder / ".snakemake/slurm_logs").iterdir()}
-    assert rules == {
-        "initial_guess",
-        "inverse_design",
-        "reference_simulation",
-        "table2_reference",
-        "design_figures",
-        "optimizer_figure",
-        "tables",
-        "solver_study",
-        "accuracy_study",
-    }
-    jobs = list((folder / ".snakemake/slurm_logs").rglob("*.log"))
+    logs = folder / ".snakemake" / "slurm_logs"
+    rules = {p.name.removeprefix("rule_") for p in logs.iterdir()}
+    local = local_jobs(local_run)
+    assert {"inverse_design", "reference_simulation", "solver_study"} <= set(local)
+    assert rules == set(local)
+    jobs = list(logs.rglob("*.log"))
     output = slurm_run["first"][1] + slurm_run["second"]
-    assert len(jobs) == output.count("has been submitted with SLURM jobid") > 16
+    assert len(jobs) == output.count("has been submitted with SLURM jobid") > len(local)
     assert re.search(r"^(\d+) of \1 steps \(100%\) done$", slurm_run["second"], re.MULTILINE)
 
 
