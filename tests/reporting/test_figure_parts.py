@@ -45,6 +45,15 @@ def test_snapshots_of_one_state_share_a_panel_and_keep_their_values(rated):
         "lambda = 0.125",
         "lambda = 0.1251",
     ]
+    twice = three.copy(deep=True)
+    twice["snapshot_parameter"] = twice.snapshot_parameter.copy(data=[0.0, 0.2, 0.2, 1.0])
+    groups = figure_parts.snapshot_groups(twice)
+    assert [label for _, label in groups] == [
+        "lambda = 0",
+        "lambda = 0.2 (2 states recorded, last shown)",
+        "lambda = 1",
+    ]
+    np.testing.assert_array_equal(groups[1][0], twice.snapshot_positions.values[2])
 
 
 def test_a_flat_grid_gets_a_readable_z_axis(rated):

@@ -88,21 +88,31 @@ def box_3d(ax, points: np.ndarray, z_range: tuple[float, float] | None = None) -
 
 
 def snapshot_groups(ds: xr.Dataset) -> list[tuple[np.ndarray, str]]:
-    """(positions, label) of each distinct recorded stage: snapshots that hold the same state
-    (requested values passed by one continuation step) share one panel and its label names all
-    of them, with the stored values in full precision."""
+    """(positions, label) of each distinct recorded stage, labelled with the stored values in
+    full precision. Snapshots that hold the same state (requested values passed by one
+    continuation step) share one panel whose label names all of them; a value recorded more
+    than once (several states, e.g. a coarse solve and a restart) is one panel showing the last
+    state, and its label says so."""
     unit = ds.snapshot_parameter.attrs["units"]
     name, suffix = ("lambda", "") if unit == "1" else ("t", " s")
-    groups: list[tuple[np.ndarray, list[float]]] = []
+    groups: list[list] = []  # [positions, values, states recorded at the last value]
     for value, positions in zip(
         ds.snapshot_parameter.values, ds.snapshot_positions.values, strict=True
     ):
+        value = float(value)
         if groups and np.array_equal(groups[-1][0], positions):
-            groups[-1][1].append(float(value))
+            if value != groups[-1][1][-1]:
+                groups[-1][1].append(value)
+        elif groups and value == groups[-1][1][-1]:
+            groups[-1][0], groups[-1][2] = positions, groups[-1][2] + 1
         else:
-            groups.append((positions, [float(value)]))
-    labels = []
-    for _, values in groups:
-        text = ", ".join(f"{v:.10g}" for v in values)
-        labels.append(f"{name} = {text}{suffix}" + (" (one step)" if len(values) > 1 else ""))
-    return [(p, label) for (p, _), label in zip(groups, labels, strict=True)]
+            groups.append([positions, [value], 1])
+    out = []
+    for positions, values, states in groups:
+        text = f"{name} = {', '.join(f'{v:.10g}' for v in values)}{suffix}"
+        if len(values) > 1:
+            text += " (one step)"
+        if states > 1:
+            text += f" ({states} states recorded, last shown)"
+        out.append((positions, text))
+    return out
