@@ -200,3 +200,15 @@ def test_imperfection_is_seeded_smooth_and_validated():
         "initial out-of-plane offset up to 5 mm (seed 2) (static: no pre-load, no bias)"
         in runs[0].selection
     )
+
+
+def test_leaving_a_saddle_keeps_the_buckling_sequence():
+    """The 18-rod initial Gaussian design leaves its symmetric saddle: the snapshots before full
+    actuation are those of the path, the one at lambda = 1 is the stable state reached."""
+    target = paper_target("gaussian")
+    design = Design(target, 9, initial_genes(target, 9))
+    wanted = (0.0, 0.1, 0.2, 1.0)
+    result = simulate(design, SimulationSettings(nodes_per_cell=2, snapshots=wanted))
+    assert "left it" in result.symmetry
+    assert [s for s, _ in result.snapshots] == list(wanted)
+    np.testing.assert_array_equal(result.snapshots[-1][1], result.positions)

@@ -85,6 +85,10 @@ def leave_unstable(
                 model.positions(left.q), mirrors, model.network.node_lengths()
             ).ravel()
             model.commit(left.q)
+            left.snapshots = [  # the path up to the saddle, then the state it led to
+                *((t, x) for t, x in outcome.snapshots if t < 1.0),
+                *((t, model.positions(left.q).copy()) for t, _ in outcome.snapshots if t >= 1.0),
+            ]
             left.reason += " (after leaving an unstable equilibrium along negative curvature)"
             where = "all free DOFs" if len(kept) == 1 else model.dofs.description
             return left, left_stability, f"; first equilibrium unstable, left it on {where}"

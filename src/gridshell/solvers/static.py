@@ -138,7 +138,9 @@ def solve_static(
         last_d_lam, lam, cuts, steps = d_lam, new_lam, 0, steps + 1
         model.commit(q)
         snapshots += [
-            (t, model.positions(q).copy()) for t in targets if lam - d_lam < t <= lam + 1e-12
+            (t, model.positions(q).copy())
+            for t in targets
+            if lam - d_lam + 1e-12 < t <= lam + 1e-12
         ]
         if result.iterations <= settings.grow_below:
             d_lam = min(settings.growth * d_lam, settings.max_step)
