@@ -19,8 +19,8 @@ Requests, per rule, over its measured jobs:
   from the one-worker design jobs (simulations in the job's own process), per worker from the
   smoke study's two-worker design jobs (see :func:`design_memory`).
 - Design jobs of the paper's GA (config/paper.yaml): at most population x (generations + 1)
-  simulations, each at the largest CPU seconds per simulation measured for that design in the
-  default study, spread over paper.yaml's threads.
+  simulations, each at the CPU seconds per simulation of that design's job with the most
+  simulations in the default study, spread over paper.yaml's threads.
 
     python profiles/slurm/sizing.py collect RUN_DIR --out measured/default.csv --note "..."
     python profiles/slurm/sizing.py table [--default A.csv ...] [--workers B.csv] [--write]
@@ -43,9 +43,9 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 README = HERE / "README.md"
 MEASURED = HERE / "measured"
-# The committed measurements: the default study, then jobs measured again after a config change
-# (replacing the same jobs), and the smoke study (two workers per design job).
-DEFAULT_RUNS = (MEASURED / "default.csv", MEASURED / "default-26-rods.csv")
+# The committed measurements: the default study (files after the first would replace the same
+# jobs, as after a config change), and the smoke study (two workers per design job).
+DEFAULT_RUNS = (MEASURED / "default.csv",)
 WORKERS_RUN = MEASURED / "smoke.csv"
 BLOCK = re.compile(r"(<!-- sizing -->\n).*?(<!-- end sizing -->)", re.DOTALL)
 RUNTIME_FACTOR = 2.0
@@ -165,16 +165,16 @@ def requests(default: pd.DataFrame, workers: pd.DataFrame) -> pd.DataFrame:
 
 
 def paper_designs(default: pd.DataFrame, workers: pd.DataFrame, paper: dict) -> pd.DataFrame:
-    """The paper config's design jobs: per design of the default study (target and rods), the
-    largest CPU seconds per simulation, the GA's simulation budget, and the requests at
-    paper.yaml's threads."""
+    """The paper config's design jobs: per design of the default study (target and rods), CPU
+    seconds per simulation of its job with the most simulations (the start-up spread over
+    them), the GA's simulation budget, and the requests at paper.yaml's threads."""
     ga, threads = paper["search"]["ga"], int(paper["search"]["threads"])
     budget = ga["population_size"] * (ga["max_generations"] + 1)
     base, per_worker = design_memory(default, workers)
     designs = default[default.rule == "inverse_design"].copy()
     designs["design"] = designs.job.str.replace(r"_(cmaes|ga)_s\d+$", "", regex=True)
     designs["per_sim"] = designs.cpu_s / designs.simulations
-    worst = designs.sort_values("per_sim").groupby("design").last()
+    worst = designs.sort_values("simulations").groupby("design").last()
     per_sim = worst.per_sim
     return pd.DataFrame(
         {

@@ -61,10 +61,10 @@ def test_paper_designs_scale_the_measured_cpu_per_simulation_to_the_ga_budget():
     paper = {"search": {"threads": 4, "ga": {"population_size": 100, "max_generations": 9}}}
     table = sizing.paper_designs(default, workers, paper)
     assert list(table["design (target_rods)"]) == ["a_10"]
-    assert table["CPU per simulation [s]"].iloc[0] == 0.3  # the larger of 0.2 and 0.3
+    assert table["CPU per simulation [s]"].iloc[0] == 0.2  # the job with more simulations
     assert table["edges per cell (measured)"].iloc[0] == 4
     assert table["simulations at most"].iloc[0] == 1000
-    # 2 x (1000 x 0.3 / 4 + 30) s = 210 s -> 5 min; memory 750 + 4 x 450
+    # 2 x (1000 x 0.2 / 4 + 30) s = 160 s -> 5 min; memory 750 + 4 x 450
     assert table["runtime [min]"].iloc[0] == 5
     assert table["mem_mb"].iloc[0] == 750 + 4 * 450
 

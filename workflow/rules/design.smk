@@ -12,7 +12,7 @@ rule inverse_design:
     threads: search_threads
     resources:
         runtime=15,
-        mem_mb=lambda wildcards, threads: 1000 + 1200 * threads,
+        mem_mb=lambda wildcards, threads: 1000 + 800 * threads,
     params:
         settings=run_params,
         partial_dir=f"{RESULTS}/design/partial",

@@ -13,7 +13,7 @@ rule reference_simulation:
     threads: 1
     resources:
         runtime=5,
-        mem_mb=1500,
+        mem_mb=1250,
     params:
         surface=surface_params,
         reference=to_json(config["reference"]),

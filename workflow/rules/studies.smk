@@ -19,8 +19,8 @@ rule solver_study:
         "../envs/gridshell.yaml"
     threads: 2
     resources:
-        runtime=20,
-        mem_mb=2000,
+        runtime=10,
+        mem_mb=1500,
     params:
         mode=config["studies"]["solvers"],
     script:
@@ -46,7 +46,7 @@ rule accuracy_study:
     threads: 1
     resources:
         runtime=5,
-        mem_mb=1000,
+        mem_mb=750,
     params:
         mode=config["studies"]["accuracy"],
     script:
