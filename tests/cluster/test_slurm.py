@@ -170,6 +170,7 @@ def slurm_run(cluster, local_run, tmp_path_factory):
     assert job is not None, f"the GA design job ended before it could be cancelled:\n{first}"
     kept = sorted(partial.glob(f"{CANCELLED}-*.nc"))
     at_cancel = generations(kept[0]) if kept else 0
+    finished_before_resume = final.exists()
     second_code, second = finish(snakemake(folder, *SLURM, env=cluster))
     assert second_code == 0, excerpt(second)
     return {
@@ -178,6 +179,7 @@ def slurm_run(cluster, local_run, tmp_path_factory):
         "second": second,
         "job": job,
         "generations_at_cancel": at_cancel,
+        "finished_before_resume": finished_before_resume,
     }
 
 
@@ -214,12 +216,17 @@ def test_status_comes_from_squeue_without_accounting(slurm_run, cluster):
 
 
 def test_cancelled_design_job_resumes_from_its_last_generation(slurm_run, local_run):
+    """The cancelled job stopped the first invocation before it wrote its outputs, leaving a
+    partial history of n complete generations; the next invocation resumed after generation
+    n - 1. (On a fast machine the cancel may land after the search's last generation, while
+    the job finishes the design: then n is every generation and only that last step reruns.)"""
     code, first = slurm_run["first"]
     assert code != 0 and f"SLURM-job '{slurm_run['job']}' failed" in first, excerpt(first)
+    assert not slurm_run["finished_before_resume"]
     n = slurm_run["generations_at_cancel"]
     with xr.open_dataset(local_run / f"results/design/{CANCELLED}.nc") as whole:
         total = whole.sizes["generation"]
-    assert 1 <= n < total, (n, total)
+    assert 1 <= n <= total, (n, total)
     log = (slurm_run["folder"] / f"results/logs/design/{CANCELLED}.log").read_text()
     assert f"after generation {n - 1} ({n} generations read)" in log, log
 
