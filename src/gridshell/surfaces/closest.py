@@ -22,6 +22,10 @@ _LINE_SEARCH_HALVINGS = 30
 _BISECTIONS = 100
 _SECULAR_NEWTON_STEPS = 30
 _ROUND_OFF = 2.0**-50  # relative step below which a Newton iterate has settled
+# The chart's radial derivative vanishes at the rim (a fold), so Newton converges only linearly
+# on points whose closest point is the rim; within this band of sigma = 1 (radial distance
+# ~ a * _RIM_BAND**2 / 2 from the rim) an outward step hands them to the exact rim candidate.
+_RIM_BAND = 1e-3
 _BOUNDARY_FRACTION = 0.1  # Newton iterates keep this share of their distance to the rim
 
 
@@ -238,8 +242,8 @@ class ChartProjector:
             for _ in range(_NEWTON_STEPS):
                 w1, w2, q = xi[todo], eta[todo], p[todo]
                 d1, d2 = self._newton_step(q, w1, w2)
-                # At the rim with a step leaving the disk: the rim candidate decides.
-                outward = (w1**2 + w2**2 >= 1.0 - 1e-6) & (w1 * d1 + w2 * d2 > 0)
+                # Near the rim with a step leaving the disk: the rim candidate decides.
+                outward = (w1**2 + w2**2 >= 1.0 - _RIM_BAND) & (w1 * d1 + w2 * d2 > 0)
                 keep = (np.hypot(d1, d2) > 1e-14) & ~outward
                 todo, w1, w2, d1, d2, q = (v[keep] for v in (todo, w1, w2, d1, d2, q))
                 if todo.size == 0:
