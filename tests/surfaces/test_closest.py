@@ -149,3 +149,35 @@ def test_rim_of_a_circle_keeps_the_direction_of_tiny_offsets():
     )
     q = closest_on_rim(p, (0.3, 0.5))
     np.testing.assert_allclose(q[:3, :2], [[0.3, 0], [0.3, 0], [0.3, 0]], atol=1e-15)  # minor axis
+
+
+@pytest.mark.parametrize("name", ["paraboloid", "gaussian", "formula"])
+def test_points_near_the_surface_seeded_straight_below_find_the_sampled_seeds_minimum(
+    targets, name, monkeypatch
+):
+    """Near points start from the surface point over them; from the nearest sample point (the
+    seed of far points) they reach the same closest point."""
+    t = targets[name]
+    rng = np.random.default_rng(11)
+    rho, ang = np.sqrt(rng.uniform(0, 0.98, 400)), rng.uniform(0, 2 * np.pi, 400)
+    x, y = t.a * rho * np.cos(ang), t.b * rho * np.sin(ang)
+    p = np.column_stack([x, y, t.height(x, y) + rng.uniform(-0.02, 0.02, 400)])
+    projector = t._chart_projector
+    near = np.abs(p[:, 2] - t.height(x, y)) <= projector._near
+    assert near.mean() > 0.9  # the bound lets most of them take the vertical seed
+    q, d = t.closest_points(p)
+    monkeypatch.setattr(projector, "_near", -1.0)  # every point seeded from the sample
+    q_sampled, d_sampled = t.closest_points(p)
+    np.testing.assert_allclose(d, d_sampled, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(q, q_sampled, rtol=0, atol=1e-9)
+
+
+def test_points_on_the_rim_are_their_own_closest_points(targets):
+    """Rod ends on the boundary ellipse: distance zero, no chart search (NaN from it)."""
+    t = targets["formula"]
+    ang = np.linspace(0.0, 2 * np.pi, 9)
+    p = np.column_stack([t.a * np.cos(ang), t.b * np.sin(ang), np.zeros(9)])
+    q, d = t.closest_points(p)
+    np.testing.assert_allclose(q, p, atol=1e-15)
+    assert np.all(d <= 1e-15)
+    assert np.all(np.isnan(t._chart_projector.project(p, np.ones(9, dtype=bool))))

@@ -17,6 +17,9 @@ from scipy.spatial import cKDTree
 from gridshell.surfaces.formula import HeightFormula, X, Y, lambdify_stack
 
 _SEED_GRID = 61  # seed sample for closest points: grid points per axis
+# A point whose height above or below the surface is at most this over the largest principal
+# curvature is seeded straight below or above it (a quarter of the smallest radius of curvature)
+_NEAR_CURVATURE = 0.25
 _NEWTON_STEPS = 50
 _LINE_SEARCH_HALVINGS = 30
 _BISECTIONS = 100
@@ -26,6 +29,9 @@ _ROUND_OFF = 2.0**-50  # relative step below which a Newton iterate has settled
 # on points whose closest point is the rim; within this band of sigma = 1 (radial distance
 # ~ a * _RIM_BAND**2 / 2 from the rim) an outward step hands them to the exact rim candidate.
 _RIM_BAND = 1e-3
+# A Newton step (in chart units) below this is at the energy's round-off resolution: taken in
+# full without a line search, and the point's last (the next would be about its square).
+_SETTLED = 1e-8
 _BOUNDARY_FRACTION = 0.1  # Newton iterates keep this share of their distance to the rim
 
 
@@ -158,7 +164,7 @@ def nearer(p: np.ndarray, best: np.ndarray, candidate: np.ndarray) -> np.ndarray
     """Row-wise the nearer of two candidate point sets (N, 3) to p (NaN rows lose)."""
     d_best = np.linalg.norm(best - p, axis=1)
     d_cand = np.linalg.norm(candidate - p, axis=1)
-    return np.where((d_cand < d_best)[:, None], candidate, best)
+    return np.where(((d_cand < d_best) | np.isnan(d_best))[:, None], candidate, best)
 
 
 def closest_on_rim(p: np.ndarray, rim: tuple[float, float]) -> np.ndarray:
@@ -210,10 +216,16 @@ class ChartProjector:
     Works in the chart x = a ξ √(2 − σ), y = b η √(2 − σ), σ = ξ² + η² <= 1,
     which maps the unit disk onto the ellipse with 1 − x²/a² − y²/b² = (1 − σ)²:
     caps with vertical tangents at the rim (f ~ √(1 − x²/a² − y²/b²)) become
-    smooth in (ξ, η), and the centre is regular.  Each point is seeded from the
-    nearest of a dense surface sample (KD-tree) and refined by damped Newton
-    (Gauss-Newton where the Hessian is not positive definite); iterates stay
-    strictly inside the disk.  Lengths in m, chart coordinates dimensionless.
+    smooth in (ξ, η), and the centre is regular.  A point p near the surface
+    (height above or below it at most ``_NEAR_CURVATURE`` over the largest
+    principal curvature seen on a dense surface sample) is seeded at the
+    surface point straight above or below it: its closest point lies within
+    twice that height, well inside one radius of curvature, where Newton
+    converges to it.  Other points are seeded from the nearest sample point
+    (KD-tree), which keeps the basin of the nearest part of the surface.  Seeds
+    are refined by damped Newton (Gauss-Newton where the Hessian is not
+    positive definite); iterates stay strictly inside the disk.  Lengths in m,
+    chart coordinates dimensionless.
     """
 
     def __init__(self, surface: HeightFormula, a: float, b: float, height):
@@ -231,13 +243,40 @@ class ChartProjector:
         g1, g2 = np.meshgrid(*(2 * [np.linspace(-1.0, 1.0, _SEED_GRID)]))
         keep = g1**2 + g2**2 < 1.0  # the rim itself has its own exact candidate
         self._seeds = np.column_stack([g1[keep], g2[keep]])
-        self._tree = cKDTree(self._position(*self._seeds.T).T)
+        jet = self._jet(*self._seeds.T)
+        self._tree = cKDTree(jet[0:3].T)
+        curvature = np.nanmax(_largest_curvature(jet), initial=0.0)
+        self._near = _NEAR_CURVATURE / curvature if curvature > 0 else np.inf  # m
 
-    def project(self, p: np.ndarray) -> np.ndarray:
-        """Local minimiser (N, 3) of |X(ξ, η) − p|² from the nearest sample."""
-        xi, eta = self._seeds[self._tree.query(p)[1]].T
-        e = self._energy(p, xi, eta)
-        todo = np.arange(len(p))
+    def _seed(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Chart seeds (ξ, η) of points p (N, 3): straight below or above p where p is near
+        the surface (see the class docstring), else the nearest sample point."""
+        u, v = p[:, 0] / self._a, p[:, 1] / self._b
+        rho = np.hypot(u, v)
+        # the chart point over (x, y): σ (2 − σ) = ρ², kept off the rim fold
+        sigma = np.minimum(1.0 - np.sqrt(np.maximum(1.0 - rho**2, 0.0)), 1.0 - _RIM_BAND)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            scale = np.where(rho > 0, np.sqrt(sigma) / rho, 0.0)
+        xi, eta = u * scale, v * scale
+        far = ~(np.abs(p[:, 2] - self._height(p[:, 0], p[:, 1])) <= self._near)
+        if far.any():
+            xi[far], eta[far] = self._seeds[self._tree.query(p[far])[1]].T
+        return xi, eta
+
+    def project(self, p: np.ndarray, settled: np.ndarray | None = None) -> np.ndarray:
+        """Local minimiser (N, 3) of |X(ξ, η) − p|² from the seed of each point.
+
+        Rows where ``settled`` is True (points whose closest point is already known, such as
+        points on the rim) are not searched and come back NaN. A point stops once its Newton
+        step is below ``_SETTLED`` (taken in full): Newton converges quadratically there, so
+        another step would move it by about the square of that, far below round-off of the
+        distance (which is stationary at the minimiser).
+        """
+        todo = np.arange(len(p)) if settled is None else np.flatnonzero(~settled)
+        xi, eta = np.full(len(p), np.nan), np.full(len(p), np.nan)
+        xi[todo], eta[todo] = self._seed(p[todo])
+        e = np.full(len(p), np.nan)
+        e[todo] = self._energy(p[todo], xi[todo], eta[todo])
         with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
             for _ in range(_NEWTON_STEPS):
                 w1, w2, q = xi[todo], eta[todo], p[todo]
@@ -249,8 +288,12 @@ class ChartProjector:
                 if todo.size == 0:
                     break
                 w1, w2, en, descended = self._line_search(q, w1, w2, e[todo], d1, d2)
-                todo, w1, w2, en = (v[descended] for v in (todo, w1, w2, en))  # others converged
-                xi[todo], eta[todo], e[todo] = w1, w2, en
+                xi[todo[descended]], eta[todo[descended]] = w1[descended], w2[descended]
+                e[todo[descended]] = en[descended]
+                # the others converged: no descent left, or a step below _SETTLED was taken
+                todo = todo[descended & (np.hypot(d1, d2) >= _SETTLED)]
+                if todo.size == 0:
+                    break
         m = np.sqrt(2.0 - xi**2 - eta**2)
         x, y = self._a * xi * m, self._b * eta * m
         return np.column_stack([x, y, self._height(x, y)])
@@ -276,10 +319,10 @@ class ChartProjector:
     def _line_search(self, p, xi, eta, e, dxi, deta):
         """Backtracking along (dξ, dη), inside the disk, until the energy drops.
 
-        Steps below the energy's round-off resolution (1e-8) are taken in
-        full.  Returns the new (ξ, η), its energy and where it was accepted.
+        Steps below the energy's round-off resolution (``_SETTLED``) are
+        taken in full.  Returns the new (ξ, η), its energy and where it was accepted.
         """
-        trusted = np.hypot(dxi, deta) < 1e-8
+        trusted = np.hypot(dxi, deta) < _SETTLED
         alpha = _step_limit(xi, eta, dxi, deta)
         for _ in range(_LINE_SEARCH_HALVINGS):
             xn, yn = xi + alpha * dxi, eta + alpha * deta
@@ -289,6 +332,21 @@ class ChartProjector:
                 break
             alpha = np.where(worse, 0.5 * alpha, alpha)
         return xn, yn, en, trusted | (en < e)
+
+
+def _largest_curvature(jet: np.ndarray) -> np.ndarray:
+    """Largest absolute principal curvature (1/m) of the surface at chart points from its jet
+    (position, first and second derivatives, as ``ChartProjector._jet``): |H| + √(H² − K) from
+    the first (E, F, G) and second (L, M, N) fundamental forms."""
+    d1, d2 = jet[3:6], jet[6:9]
+    normal = np.cross(d1, d2, axis=0)
+    normal = normal / np.linalg.norm(normal, axis=0)
+    E, F, G = np.sum(d1 * d1, axis=0), np.sum(d1 * d2, axis=0), np.sum(d2 * d2, axis=0)
+    L, M, N = (np.sum(normal * jet[k : k + 3], axis=0) for k in (9, 12, 15))
+    det = E * G - F**2
+    mean = (E * N + G * L - 2.0 * F * M) / (2.0 * det)
+    gauss = (L * N - M**2) / det
+    return np.abs(mean) + np.sqrt(np.maximum(mean**2 - gauss, 0.0))
 
 
 def _step_limit(xi, eta, dxi, deta) -> np.ndarray:

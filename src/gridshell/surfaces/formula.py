@@ -61,7 +61,8 @@ def _fail(text: str, problem: str) -> FormulaError:
 def lambdify_stack(exprs, symbols) -> Callable[..., np.ndarray]:
     """numpy callable of ``symbols`` -> float array (len(exprs), *broadcast shape).
 
-    Constants are broadcast to the input shape.  Invalid operations (e.g.
+    Constants are broadcast to the input shape (each value is written into
+    its row of the output, which broadcasts it).  Invalid operations (e.g.
     sqrt of a negative number) give NaN without a warning; callers decide
     what a NaN means.
     """
@@ -71,9 +72,10 @@ def lambdify_stack(exprs, symbols) -> Callable[..., np.ndarray]:
         args = np.broadcast_arrays(*(np.asarray(arg, dtype=float) for arg in args))
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             values = raw(*args)
-        return np.stack(
-            [np.broadcast_to(np.asarray(v, dtype=float), args[0].shape) for v in values]
-        )
+        out = np.empty((len(values), *args[0].shape))
+        for row, value in enumerate(values):
+            out[row] = value
+        return out
 
     return evaluate
 

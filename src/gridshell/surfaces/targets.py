@@ -53,6 +53,9 @@ _RIM_BAND = 1e-9  # x²/a² + y²/b² > 1 - _RIM_BAND counts as "on the rim"
 # since a cap with vertical tangents (f ~ sqrt(1 - q)) turns round-off of q into ~1e-8.
 _RIM_TOLERANCE = 1e-7
 _NEGATIVE_TOLERANCE = 1e-12  # f >= -_NEGATIVE_TOLERANCE inside (m)
+# A point within this share of the boundary's size of its rim candidate is on the rim: no point
+# of the patch can be nearer by more than round-off.
+_ON_RIM = 1e-14
 
 
 def _as_xy(x, y) -> tuple[np.ndarray, np.ndarray]:
@@ -334,8 +337,10 @@ class Target:
         elif self.kind == "semi-ellipsoid":
             axes = (self.params["a_E"], self.params["b_E"], self.params["c_E"])
             q = closest_on_semi_ellipsoid(p, axes, rim)
-        else:
-            q = nearer(p, self._chart_projector.project(p), closest_on_rim(p, rim))
+        else:  # a point on the rim (a rod end) is its own closest point: no chart search
+            on_rim = closest_on_rim(p, rim)
+            settled = np.linalg.norm(p - on_rim, axis=1) <= _ON_RIM * max(rim)
+            q = nearer(p, self._chart_projector.project(p, settled), on_rim)
         return q, np.linalg.norm(p - q, axis=1)
 
     @cached_property
