@@ -14,6 +14,7 @@ import numpy as np
 from gridshell.mechanics.joints import SpringJoints
 from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.section import Section
+from gridshell.mechanics.symmetry import symmetric_dofmap
 from gridshell.solvers.assembly import DofAssembler
 from gridshell.solvers.dofmap import DofMap, node_dofs
 
@@ -23,6 +24,8 @@ class NetworkModel:
     joints. Subclasses set ``name`` and implement ``evaluate`` and ``energies``."""
 
     name = "abstract"
+    #: Edges whose twist angle is held at zero (a gauge of the full model); none here.
+    gauge_edges = np.zeros(0, dtype=np.int64)
 
     def __init__(
         self,
@@ -63,6 +66,16 @@ class NetworkModel:
             if dofmap.same_as(free.dofmap)
             else DofAssembler(self.n_dofs, dofmap, self.element_dofs)
         )
+
+    def mirror_dofmap(self, group: list[tuple[np.ndarray, np.ndarray]]) -> DofMap:
+        """The unknowns of the configurations that the mirrors ``group`` keep
+        (:func:`gridshell.mechanics.symmetry.symmetric_dofmap`)."""
+        return symmetric_dofmap(self.network, self.free, group, self.reference_directors())
+
+    def reference_directors(self) -> np.ndarray | None:
+        """The reference directors a1 (E, 3) that twist angles are measured from; None
+        without twist DOFs."""
+        return None
 
     def free_hessian(self, q: np.ndarray):
         """Elastic Hessian over ALL free DOFs at ``q`` (CSC), whatever unknowns the solvers use:

@@ -9,8 +9,10 @@ so kappa1 (stiffness ``Section.EI[0]``) is the out-of-plane bending.
 
 For equal bending stiffnesses (a round or square section) the energy is unchanged when all
 twist angles of a rod rotate together (a rigid spin of its material frames), which leaves
-the Hessian singular; the twist angle of the first edge of each rod is then held at zero. The
-ends carry no moment, so this fixes nothing physical.
+the Hessian singular; the twist angle of the first edge of each rod is then held at zero
+(``gauge_edges``). The ends carry no moment, so this fixes nothing physical. That gauge is not
+mirror invariant (a mirror maps a rod's first edge onto a last one), so only the anisotropic
+model has the mirror-symmetry reduction (:mod:`gridshell.mechanics.symmetry`).
 """
 
 from __future__ import annotations
@@ -71,10 +73,15 @@ class FullModel(NetworkModel):
         first_edges = np.array(
             [np.flatnonzero(network.edge_rod == r)[0] for r in range(len(network.rods))]
         )
-        pinned = n_pos + first_edges if self.EI1 == self.EI2 else []
+        self.gauge_edges = first_edges if self.EI1 == self.EI2 else self.gauge_edges
         self.assembler = self.build_assembler(
-            [self._stretch_dofs, self._stencil_dofs, self._stencil_dofs], extra_fixed=pinned
+            [self._stretch_dofs, self._stencil_dofs, self._stencil_dofs],
+            extra_fixed=n_pos + self.gauge_edges,
         )
+
+    def reference_directors(self) -> np.ndarray:
+        """The committed reference directors a1 (E, 3)."""
+        return self.a1
 
     def twist_lengths(self) -> np.ndarray:
         return self.network.rest_lengths

@@ -7,8 +7,22 @@ equilibrium of the energy restricted to symmetric configurations: Newton can wor
 representative node per orbit (with the components its mirrors leave free), which cuts the
 unknowns 4- or 8-fold and the factorisation cost even more. The restriction cannot see
 asymmetric modes, so stability is certified on the full Hessian (see
-:meth:`gridshell.mechanics.base.NetworkModel.free_hessian`). Positions only: the centreline
-model.
+:meth:`gridshell.mechanics.base.NetworkModel.free_hessian`).
+
+Twist angles (full model). A mirror g carries edge e onto edge e' = g(e), in the direction of
+e' (d = +1) or against it (d = -1), and the edge's reference frame (a1, a2 = t x a1, t) onto
+(g a1, g a2, g t). With the reference frames themselves mirror images (a1' = g a1: true of the
+flat frames, a1 = up for every edge, and kept by time-parallel transport, which commutes with
+g), t' = d g t gives a2' = t' x a1' = d det(g) g a2, since g u x g v = det(g) g (u x v). The
+image of the director m1 = cos(theta) a1 + sin(theta) a2 is then cos(s theta) a1' +
+sin(s theta) a2' with s = d det(g): the image configuration has theta' = s theta on e'. A
+mirror (det = -1) that keeps an edge's direction therefore flips its twist angle's sign and one
+that reverses it keeps it; a half turn about z (det = +1) does the opposite. An edge that a
+mirror maps onto itself with s = -1 (a rod lying in a mirror plane, the edge at the centre of a
+half turn) has zero twist in every symmetric state. The energy is invariant under the map:
+kappa_b goes to s g kappa_b and m2 to s g m2, so kappa_1 = m2 . kappa_b is unchanged while
+kappa_2 = -m1 . kappa_b and the twist are multiplied by s, and they enter squared (the rods are
+naturally straight and untwisted).
 """
 
 from __future__ import annotations
@@ -145,14 +159,53 @@ def _fixed_space(stabiliser: np.ndarray) -> np.ndarray:
     return out
 
 
+def edge_images(network: RodNetwork, perm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Image edge of every edge under the node permutation ``perm`` of a mirror of the network,
+    and +1 where the image runs along the image edge's direction, -1 where against it."""
+    n = network.n_nodes
+    edges = network.edges
+    keys = np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1])
+    order = np.argsort(keys)
+    image = perm[edges]
+    wanted = np.minimum(image[:, 0], image[:, 1]) * n + np.maximum(image[:, 0], image[:, 1])
+    slot = np.minimum(np.searchsorted(keys[order], wanted), len(keys) - 1)
+    target = order[slot]
+    if not np.array_equal(keys[target], wanted):
+        raise ValueError("the node permutation does not map edges onto edges")
+    return target, np.where(edges[target, 0] == image[:, 0], 1, -1)
+
+
+def mirror_dofs(
+    network: RodNetwork, q: np.ndarray, element: tuple[np.ndarray, np.ndarray]
+) -> np.ndarray:
+    """The mirror image under ``element`` (matrix, node permutation) of a DOF vector: node
+    positions, and (when ``q`` has them) edge twist angles, theta' = d det(g) theta on the
+    image edge (module docstring; valid where the reference frames are mirror images)."""
+    g, perm = element
+    n_pos = 3 * network.n_nodes
+    out = np.empty_like(q)
+    out[:n_pos].reshape(-1, 3)[perm] = q[:n_pos].reshape(-1, 3) @ g.T
+    if len(q) > n_pos:
+        target, direction = edge_images(network, perm)
+        out[n_pos + target] = np.linalg.det(g) * direction * q[n_pos:]
+    return out
+
+
 def symmetric_dofmap(
-    network: RodNetwork, free_dofs: np.ndarray, group: list[tuple[np.ndarray, np.ndarray]]
+    network: RodNetwork,
+    free_dofs: np.ndarray,
+    group: list[tuple[np.ndarray, np.ndarray]],
+    directors: np.ndarray | None = None,
 ) -> DofMap:
-    """Unknowns of the symmetric configurations: one set per orbit of free nodes.
+    """Unknowns of the symmetric configurations: one set per orbit of free nodes (and of free
+    twist angles, DOFs from ``3 * n_nodes`` on).
 
     A node of an orbit gets its position from the orbit representative's unknowns through the
     mirror that carries the representative onto it; components a mirror plane pins (e.g. y on
-    the plane y = 0) are not unknowns and keep their (symmetric) value.
+    the plane y = 0) are not unknowns and keep their (symmetric) value. Twist angles need the
+    model's reference directors a1 (E, 3) in ``directors``: the map holds only where they are
+    mirror images of each other (ValueError otherwise, or when the free twist angles are not a
+    union of orbits).
     """
     mirrors = np.array([g for g, _ in group])  # (G, 3, 3)
     images = np.array([perm for _, perm in group])  # (G, N)
@@ -174,7 +227,49 @@ def symmetric_dofmap(
     full = 3 * nodes[node_idx] + axis
     reduced = offset[rep_slot[node_idx]] + column
     coef = image[node_idx, axis, column]
+    twist = _twist_entries(network, free_dofs, group, directors)
+    n_reduced = int(offset[-1]) + twist[3]
     description = (
-        f"{len(group)}-fold mirror symmetry: {len(free_dofs)} free DOFs -> {offset[-1]} unknowns"
+        f"{len(group)}-fold mirror symmetry: {len(free_dofs)} free DOFs -> {n_reduced} unknowns"
     )
-    return DofMap(full, reduced, coef, int(offset[-1]), description)
+    return DofMap(
+        np.concatenate([full, twist[0]]),
+        np.concatenate([reduced, offset[-1] + twist[1]]),
+        np.concatenate([coef, twist[2]]),
+        n_reduced,
+        description,
+    )
+
+
+def _twist_entries(
+    network: RodNetwork,
+    free_dofs: np.ndarray,
+    group: list[tuple[np.ndarray, np.ndarray]],
+    directors: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """(full DOFs, unknowns, coefficients, unknown count) of the free twist angles: one unknown
+    per edge orbit, theta = s theta_rep through the mirror carrying the representative there
+    (s of :func:`mirror_dofs`); none for an orbit that a mirror keeping its representative
+    reverses (zero twist)."""
+    n_pos = 3 * network.n_nodes
+    edges = free_dofs[free_dofs >= n_pos] - n_pos
+    if not len(edges):
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), 0
+    if directors is None:
+        raise ValueError("twist DOFs need the model's reference directors")
+    maps = [edge_images(network, perm) for _, perm in group]
+    images = np.array([target for target, _ in maps])  # (G, E)
+    signs = np.array([np.linalg.det(g) * d for (g, _), (_, d) in zip(group, maps, strict=True)])
+    for (g, _), target in zip(group, images, strict=True):
+        if np.abs(directors[target] - directors @ g.T).max() > 1e-9:
+            raise ValueError("the reference frames are not mirror images of each other")
+    if not np.all(np.isin(images[:, edges], edges)):
+        raise ValueError("the free twist angles are not mirror invariant (some are held)")
+    rep = images[:, edges].min(axis=0)
+    reps, slot = np.unique(rep, return_inverse=True)
+    zero = np.any((images[:, reps] == reps) & (signs[:, reps] < 0), axis=0)
+    unknown = np.cumsum(~zero) - 1
+    carrier = np.argmax(images[:, rep] == edges, axis=0)  # mirror: representative -> edge
+    keep = ~zero[slot]
+    coef = signs[carrier, rep]
+    return n_pos + edges[keep], unknown[slot[keep]], coef[keep], int((~zero).sum())

@@ -28,7 +28,7 @@ import numpy as np
 from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.prolongation import edges_per_cell, prolongate
 from gridshell.mechanics.subsymmetry import invariant_part, same_mirrors, stabiliser
-from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
+from gridshell.mechanics.symmetry import symmetry_group
 from gridshell.simulation.settings import SimulationSettings
 from gridshell.solvers.dofmap import DofMap
 
@@ -133,9 +133,7 @@ def fit_to_reduction(
         return invariant_part(positions, group), symmetry
     model_kept = same_mirrors(symmetry_group(model.network), kept)
     model.use_dofmap(
-        symmetric_dofmap(model.network, model.free, model_kept)
-        if len(model_kept) > 1
-        else DofMap.identity(model.free)
+        model.mirror_dofmap(model_kept) if len(model_kept) > 1 else DofMap.identity(model.free)
     )
     note = f"{model.dofs.description} ({what} keeps {len(kept)} of {len(group)} mirrors)"
     return invariant_part(positions, kept), note

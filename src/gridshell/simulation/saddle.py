@@ -16,7 +16,7 @@ import numpy as np
 
 from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.subsymmetry import canonical_image, most_symmetric_descent, subgroups
-from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
+from gridshell.mechanics.symmetry import symmetry_group
 from gridshell.simulation.settings import SimulationSettings
 from gridshell.solvers.dofmap import DofMap
 from gridshell.solvers.linalg import lowest_mode
@@ -31,16 +31,21 @@ def reduce_by_symmetry(
     """Solve on mirror-image representatives when allowed (not when an imperfection has
     ``broken`` the symmetry); returns what was done, in words, and the mirror group used (None
     when none)."""
-    if settings.symmetry == "none" or settings.solver != "static" or model.name != "centreline":
+    if settings.symmetry == "none" or settings.solver != "static":
         return "none", None
     if broken:
         return "none (an imperfection breaks the mirror symmetry)", None
     if settings.joint != "shared":  # mirrors are found by rest position: pairs coincide
         return "none (spring joints: coincident node pairs)", None
+    if len(model.gauge_edges):
+        return (
+            "none (round section in the full model: its twist gauge is not mirror invariant)",
+            None,
+        )
     group = symmetry_group(network)
     if len(group) == 1:
         return "none (no mirror symmetry)", None
-    model.use_dofmap(symmetric_dofmap(network, model.free, group))
+    model.use_dofmap(model.mirror_dofmap(group))
     return model.dofs.description, group
 
 
@@ -58,7 +63,14 @@ def leave_unstable(
     equilibria on all free DOFs, and the certificate is still taken on all of them. A state that
     is unstable again is left the same way, at most once per subgroup level.
 
+    The full model leaves on all free DOFs, as its solve on all free DOFs does: where the
+    unstable mode is degenerate (a pair of mirror-image modes), a subgroup's kick would pick
+    another stable state than the solve without the reduction, and its state is not mapped to a
+    canonical image (its reference frames would have to be mirrored too).
+
     Returns (outcome, stability, note for the result)."""
+    if model.n_dofs != model.n_position_dofs:
+        group = None
     mirrors = group = group or [(np.eye(3), np.arange(model.network.n_nodes))]
     current = outcome
     for _ in range(len(subgroups(group))):
@@ -71,7 +83,7 @@ def leave_unstable(
         kick = current.q.copy()
         kick[: field.size] += 1e-3 * field.ravel() / np.abs(field).max()
         if len(kept) > 1:
-            model.use_dofmap(symmetric_dofmap(model.network, model.free, kept))
+            model.use_dofmap(model.mirror_dofmap(kept))
         escape = replace(newton, escape_saddles=True, max_iterations=4 * newton.max_iterations)
         left = solve_from_nearby(model, kick, escape)
         if not left.converged:
@@ -111,6 +123,6 @@ def _symmetric_kick(model, hessian, direction: np.ndarray, group):
         v = field.ravel()[free]
         return float(v @ (hessian @ v))
 
-    if model.n_dofs != model.n_position_dofs:  # twist DOFs: no mirror reduction
+    if model.n_dofs != model.n_position_dofs:  # twist DOFs: on all free DOFs
         return to_field(direction), group[:1]
     return most_symmetric_descent(to_field(direction), curvature, group)
