@@ -207,6 +207,25 @@ def test_vtu_and_pvd_round_trip(with_strength, tmp_path):
         np.testing.assert_allclose(snapshot["point"]["distance_to_target"], distance, atol=1e-12)
 
 
+def test_a_result_without_snapshots_gets_a_one_step_series(hemisphere, tmp_path):
+    """The snapshot folder is there also without snapshots (the pipeline's build step declares
+    it): one step, the deployed shell."""
+    path, ds = hemisphere
+    bare = ds.drop_dims("snapshot")
+    written = export(bare, path, "vtu", tmp_path / "design.vtu")
+    assert {p.relative_to(tmp_path).as_posix() for p in written} == {
+        "design.vtu",
+        "design.pvd",
+        "design_snapshots/snapshot_000.vtu",
+    }
+    collection = ET.parse(tmp_path / "design.pvd").getroot().find("Collection")
+    assert [(float(d.get("timestep")), d.get("file")) for d in collection] == [
+        (0.0, "design_snapshots/snapshot_000.vtu")
+    ]
+    step = read_vtu(tmp_path / "design_snapshots/snapshot_000.vtu")
+    np.testing.assert_allclose(step["points"], ds.positions.values, rtol=1e-11, atol=1e-12)
+
+
 @pytest.mark.parametrize("fmt", FORMATS)
 def test_a_failed_result_is_not_exported(unconverged, tmp_path, fmt):
     path, ds = unconverged

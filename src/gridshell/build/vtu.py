@@ -8,7 +8,7 @@ data ``rod``, ``family`` (0: x, 1: y), ``flat_length`` (m) and ``max_utilisation
 ``NAME.pvd`` lists ``NAME_snapshots/snapshot_KKK.vtu`` with the actuation parameter (lambda, or
 time in s) as timestep; snapshots carry the same arrays except the utilisation, which is known
 for the final state only. A dataset without snapshots gives a one-step series of the deployed
-shell.
+shell (``snapshot_000.vtu``, timestep 0), so the snapshot folder always exists.
 """
 
 from __future__ import annotations
@@ -85,12 +85,13 @@ def write_vtu(m: BuildModel, path) -> list[Path]:
     path = Path(path)
     folder = f"{path.stem}_snapshots"
     writers = {path: _writer(vtu_tree(m, m.deployed, m.node_distance, final=True))}
+    series = list(zip(m.snapshots, m.snapshot_distance, strict=True))
     steps = []
     for k, ((value, positions), distance) in enumerate(
-        zip(m.snapshots, m.snapshot_distance, strict=True)
+        series or [((0.0, m.deployed), m.node_distance)]
     ):
         name = f"{folder}/snapshot_{k:03d}.vtu"
         writers[path.parent / name] = _writer(vtu_tree(m, positions, distance, final=False))
         steps.append((value, name))
-    writers[path.with_suffix(".pvd")] = _writer(pvd_tree(steps or [(0.0, path.name)]))
+    writers[path.with_suffix(".pvd")] = _writer(pvd_tree(steps))
     return write_atomically(writers)
