@@ -6,8 +6,10 @@
 # config/config.yaml:
 #   snakemake -c2 --configfile config/timber.yaml
 # The search starts from the paper's Table 2 design (its optimum for the paper's rod) and runs
-# CMA-ES with 60 evaluations; the final design is the better of its two best at the reference,
-# 8 edges per cell.
+# CMA-ES with 300 evaluations, five times the 60 that fitted the study's time before the full
+# model had its mirror-symmetry reduction (which solves perturbed timber designs at 4 edges per
+# cell about 5x faster in CPU time, benchmarks/full_symmetry.py for the Table 2 designs); the
+# final design is the better of its two best at the reference, 8 edges per cell.
 targets:
   hemisphere-lath:
     surface: {kind: hemisphere}
@@ -26,7 +28,7 @@ search:
     rod: {preset: timber-lath}
     utilisation_limit: 1.0
     max_total_iterations: 2000   # thin laths in the full model need more Newton iterations
-  cmaes: {max_evaluations: 60, restarts: 0}
+  cmaes: {max_evaluations: 300, restarts: 0}
   certification: {candidates: 2, max_iterations: 0}   # the full model has no sensitivities
 reference:
   nodes_per_cell: 8
