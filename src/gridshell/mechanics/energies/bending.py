@@ -56,11 +56,12 @@ def _tan_half_squared(v, w):
     return f0 + f1 * d + 0.5 * f2 * d * d, f1 + f2 * d, f2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _bend_into(X, i0, i1, i2, voronoi_length, EI, k, grads, hessians, want_hessian, work):
     """Energy [J] of the bend at node i1 of X; writes grads[k] and, if asked, hessians[k].
 
-    work: (4, 3) scratch for a^, b^, g_a, g_b, allocated once by the caller.
+    work: (4, 3) scratch for a^, b^, g_a, g_b, allocated once by the caller and indexed
+    element by element (a row view would cost more in numba than the arithmetic).
     """
     ax = X[i1, 0] - X[i0, 0]
     ay = X[i1, 1] - X[i0, 1]
@@ -88,28 +89,29 @@ def _bend_into(X, i0, i1, i2, voronoi_length, EI, k, grads, hessians, want_hessi
     cx = ay * bz - az * by
     cy = az * bx - ax * bz
     cz = ax * by - ay * bx
-    ah, bh, ga, gb = work[0], work[1], work[2], work[3]
-    ah[0], ah[1], ah[2] = ax, ay, az
-    bh[0], bh[1], bh[2] = bx, by, bz
-    ga[0], ga[1], ga[2] = cy * az - cz * ay, cz * ax - cx * az, cx * ay - cy * ax
-    gb[0], gb[1], gb[2] = by * cz - bz * cy, bz * cx - bx * cz, bx * cy - by * cx
+    ga0, ga1, ga2 = cy * az - cz * ay, cz * ax - cx * az, cx * ay - cy * ax
+    gb0, gb1, gb2 = by * cz - bz * cy, bz * cx - bx * cz, bx * cy - by * cx
 
     sa = K * f1 / la
     sb = K * f1 / lb
-    for i in range(3):
-        dea = sa * ga[i]
-        deb = sb * gb[i]
-        grads[k, i] = -dea
-        grads[k, 3 + i] = dea - deb
-        grads[k, 6 + i] = deb
+    grads[k, 0], grads[k, 1], grads[k, 2] = -sa * ga0, -sa * ga1, -sa * ga2
+    grads[k, 3] = sa * ga0 - sb * gb0
+    grads[k, 4] = sa * ga1 - sb * gb1
+    grads[k, 5] = sa * ga2 - sb * gb2
+    grads[k, 6], grads[k, 7], grads[k, 8] = sb * gb0, sb * gb1, sb * gb2
     if want_hessian:
-        _bend_hessian_into(ah, bh, ga, gb, u, la, lb, K * f1, K * f2, hessians[k])
+        work[0, 0], work[0, 1], work[0, 2] = ax, ay, az
+        work[1, 0], work[1, 1], work[1, 2] = bx, by, bz
+        work[2, 0], work[2, 1], work[2, 2] = ga0, ga1, ga2
+        work[3, 0], work[3, 1], work[3, 2] = gb0, gb1, gb2
+        _bend_hessian_into(work, u, la, lb, K * f1, K * f2, hessians, k)
     return K * f
 
 
 @njit(cache=True)
-def _bend_hessian_into(ah, bh, ga, gb, u, la, lb, kf1, kf2, H):
-    """Fill the 9x9 Hessian H [N/m] from the edge-space blocks E_aa, E_ab, E_bb (see module)."""
+def _bend_hessian_into(work, u, la, lb, kf1, kf2, H, k):
+    """Fill the 9x9 Hessian H[k] [N/m] from the edge-space blocks E_aa, E_ab, E_bb (see
+    module); ``work`` rows are a^, b^, g_a, g_b."""
     caa = kf2 / (la * la)
     cbb = kf2 / (lb * lb)
     cab = kf2 / (la * lb)
@@ -117,26 +119,20 @@ def _bend_hessian_into(ah, bh, ga, gb, u, la, lb, kf1, kf2, H):
     dbb = kf1 / (lb * lb)
     dab = kf1 / (la * lb)
     for i in range(3):
+        ai, bi, gai, gbi = work[0, i], work[1, i], work[2, i], work[3, i]
         for j in range(3):
+            aj, bj, gaj, gbj = work[0, j], work[1, j], work[2, j], work[3, j]
             delta = 1.0 if i == j else 0.0
-            haa = caa * ga[i] * ga[j] - daa * (
-                ga[i] * ah[j] + ah[i] * ga[j] + u * (delta - ah[i] * ah[j])
-            )
-            hbb = cbb * gb[i] * gb[j] - dbb * (
-                gb[i] * bh[j] + bh[i] * gb[j] + u * (delta - bh[i] * bh[j])
-            )
-            hab = cab * ga[i] * gb[j] + dab * (
-                delta - ah[i] * ah[j] - bh[i] * bh[j] + u * ah[i] * bh[j]
-            )
-            hba = cab * ga[j] * gb[i] + dab * (
-                delta - ah[j] * ah[i] - bh[j] * bh[i] + u * ah[j] * bh[i]
-            )
-            H[i, j] = haa
-            H[3 + i, 3 + j] = haa - hab - hba + hbb
-            H[6 + i, 6 + j] = hbb
-            H[i, 3 + j] = H[3 + j, i] = hab - haa
-            H[i, 6 + j] = H[6 + j, i] = -hab
-            H[3 + i, 6 + j] = H[6 + j, 3 + i] = hab - hbb
+            haa = caa * gai * gaj - daa * (gai * aj + ai * gaj + u * (delta - ai * aj))
+            hbb = cbb * gbi * gbj - dbb * (gbi * bj + bi * gbj + u * (delta - bi * bj))
+            hab = cab * gai * gbj + dab * (delta - ai * aj - bi * bj + u * ai * bj)
+            hba = cab * gaj * gbi + dab * (delta - aj * ai - bj * bi + u * aj * bi)
+            H[k, i, j] = haa
+            H[k, 3 + i, 3 + j] = haa - hab - hba + hbb
+            H[k, 6 + i, 6 + j] = hbb
+            H[k, i, 3 + j] = H[k, 3 + j, i] = hab - haa
+            H[k, i, 6 + j] = H[k, 6 + j, i] = -hab
+            H[k, 3 + i, 6 + j] = H[k, 6 + j, 3 + i] = hab - hbb
 
 
 @njit(cache=True)
