@@ -1,12 +1,15 @@
 """Assembly of element Hessians into the solver's system through a :class:`DofMap`.
 
-The sparsity pattern is fixed for a network, so it is analysed once: every element-Hessian entry
-gets its weight (the product of the two map coefficients) and its slot in the output, and each
-Newton iteration only adds weighted values into slots (a numba loop; no sorting, no index work,
-no temporary arrays). Two outputs share the analysis: the CSC matrix of the Hessian over the
-unknowns (:meth:`DofAssembler.hessian`) and the lower band of the same matrix in a
-bandwidth-reducing order (:meth:`DofAssembler.system`), which Newton factorises. With the
-identity map this is the usual free-DOF Hessian; with a symmetry map it is S^T H S.
+The sparsity pattern is fixed for a network, so it is analysed once. Every element family
+(stretching, bending, ...) is kept at element level: the unknown each local DOF maps to (or -1)
+and its map coefficient. Each Newton iteration then adds weighted block values into their
+slots in a numba loop over the elements, in a fixed order (no sorting, no index work, no
+temporary arrays); the slot of an entry is computed in the loop from the unknowns' positions,
+so the analysis stores nothing per entry. Two outputs share it: the lower band of the Hessian
+over the unknowns in a bandwidth-reducing order (:meth:`DofAssembler.system`), which Newton
+factorises, and the CSC matrix of the same Hessian (:meth:`DofAssembler.hessian`), whose
+per-entry slots are found on first use. With the identity map this is the usual free-DOF
+Hessian; with a symmetry map it is S^T H S.
 """
 
 from __future__ import annotations
@@ -26,77 +29,93 @@ BAND_WORK_LIMIT = 1e8
 
 
 @njit(cache=True)
-def _csc_pattern(rows, cols, n):
-    """CSC pattern of the entries (rows[i], cols[i]) of an n x n matrix, duplicates merged and
-    rows sorted in each column: (indptr, indices, slot of every entry)."""
-    m = rows.shape[0]
+def _incidence(unknowns, n):
+    """(start, elements) of the unknowns' element lists over the stacked families
+    ``unknowns`` (K, d), -1 padded: elements[start[j]:start[j + 1]] hold unknown j."""
+    k, d = unknowns.shape
     start = np.zeros(n + 1, np.int64)
-    for i in range(m):
-        start[cols[i] + 1] += 1
+    for e in range(k):
+        for a in range(d):
+            if unknowns[e, a] >= 0:
+                start[unknowns[e, a] + 1] += 1
     for j in range(n):
         start[j + 1] += start[j]
-    by_column = np.empty(m, np.int64)
     fill = start[:-1].copy()
-    for i in range(m):
-        by_column[fill[cols[i]]] = i
-        fill[cols[i]] += 1
-    seen = np.full(n, -1, np.int64)
-    position = np.empty(n, np.int64)
-    indptr = np.zeros(n + 1, np.int64)
-    indices = np.empty(m, np.int64)
-    slot = np.empty(m, np.int64)
-    nnz = 0
-    for j in range(n):
-        first = nnz
-        for k in range(start[j], start[j + 1]):
-            r = rows[by_column[k]]
-            if seen[r] != j:
+    elements = np.empty(start[n], np.int64)
+    for e in range(k):
+        for a in range(d):
+            j = unknowns[e, a]
+            if j >= 0:
+                elements[fill[j]] = e
+                fill[j] += 1
+    return start, elements
+
+
+@njit(cache=True)
+def _column_rows(unknowns, start, elements, j, seen, out, count):
+    """Write the unknowns coupled to unknown j (those sharing an element with it) into
+    out[count:], each once (``seen`` marks them with j); returns the new count."""
+    d = unknowns.shape[1]
+    for p in range(start[j], start[j + 1]):
+        e = elements[p]
+        for a in range(d):
+            r = unknowns[e, a]
+            if r >= 0 and seen[r] != j:
                 seen[r] = j
-                indices[nnz] = r
-                nnz += 1
-        for p in range(first + 1, nnz):  # insertion sort: a column holds a few dozen rows
+                out[count] = r
+                count += 1
+    return count
+
+
+@njit(cache=True)
+def _csc_pattern(unknowns, n):
+    """CSC pattern (indptr, indices, rows sorted in each column) of the Hessian over n unknowns
+    whose elements couple the unknowns of each row of ``unknowns`` (K, d), -1 padded."""
+    start, elements = _incidence(unknowns, n)
+    seen = np.full(n, -1, np.int64)
+    scratch = np.empty(n, np.int64)
+    indptr = np.zeros(n + 1, np.int64)
+    for j in range(n):
+        indptr[j + 1] = indptr[j] + _column_rows(unknowns, start, elements, j, seen, scratch, 0)
+    seen[:] = -1
+    indices = np.empty(indptr[n], np.int64)
+    for j in range(n):
+        first = indptr[j]
+        _column_rows(unknowns, start, elements, j, seen, indices, first)
+        for p in range(first + 1, indptr[j + 1]):  # insertion sort: a column holds a few dozen
             r, q = indices[p], p
             while q > first and indices[q - 1] > r:
                 indices[q] = indices[q - 1]
                 q -= 1
             indices[q] = r
-        indptr[j + 1] = nnz
-        for p in range(first, nnz):
-            position[indices[p]] = p
-        for k in range(start[j], start[j + 1]):
-            slot[by_column[k]] = position[rows[by_column[k]]]
-    return indptr, indices[:nnz].copy(), slot
+    return indptr, indices
 
 
 @njit(cache=True)
-def _block_entries(dofs, local, coef):
-    """Entries of the (k, d, d) blocks of elements with DOF rows ``dofs`` (k, d) that join two
-    unknowns: (flat index in the blocks, row unknown, column unknown, weight)."""
-    k, d = dofs.shape
-    count = 0
+def _csc_slots(unknowns, indptr, indices):
+    """Slot in the CSC data of every entry (e, a, b) of elements with unknowns (k, d): the
+    position of row unknowns[e, a] in column unknowns[e, b] (binary search), -1 where either
+    is not an unknown."""
+    k, d = unknowns.shape
+    slots = np.full((k, d, d), -1, np.int32)
     for e in range(k):
-        inside = 0
-        for a in range(d):
-            inside += local[dofs[e, a]] >= 0
-        count += inside * inside
-    source = np.empty(count, np.int64)
-    rows = np.empty(count, np.int64)
-    cols = np.empty(count, np.int64)
-    weights = np.empty(count)
-    i = 0
-    for e in range(k):
-        for a in range(d):
-            r = dofs[e, a]
-            if local[r] < 0:
+        for b in range(d):
+            j = unknowns[e, b]
+            if j < 0:
                 continue
-            for b in range(d):
-                c = dofs[e, b]
-                if local[c] >= 0:
-                    source[i] = (e * d + a) * d + b
-                    rows[i], cols[i] = local[r], local[c]
-                    weights[i] = coef[r] * coef[c]
-                    i += 1
-    return source, rows, cols, weights
+            for a in range(d):
+                r = unknowns[e, a]
+                if r < 0:
+                    continue
+                lo, hi = indptr[j], indptr[j + 1] - 1
+                while lo < hi:
+                    mid = (lo + hi) // 2
+                    if indices[mid] < r:
+                        lo = mid + 1
+                    else:
+                        hi = mid
+                slots[e, a, b] = lo
+    return slots
 
 
 @njit(cache=True)
@@ -110,32 +129,44 @@ def _bandwidth(indices, indptr, inverse):
 
 
 @njit(cache=True)
-def _band_entries(source, rows, cols, weights, inverse, bandwidth):
-    """The entries (rows[i], cols[i]) in the lower band of the matrix reordered by ``inverse``
-    (new index of each unknown), in their given order: (source, flat index in the Fortran
-    (bandwidth + 1, n) band storage (i - j, j), weight)."""
-    count = 0
-    for e in range(rows.shape[0]):
-        count += inverse[rows[e]] >= inverse[cols[e]]
-    out_source = np.empty(count, np.int64)
-    target = np.empty(count, np.int64)
-    out_weights = np.empty(count)
-    k = 0
-    for e in range(rows.shape[0]):
-        i, j = inverse[rows[e]], inverse[cols[e]]
-        if i >= j:
-            out_source[k] = source[e]
-            target[k] = j * (bandwidth + 1) + (i - j)
-            out_weights[k] = weights[e]
-            k += 1
-    return out_source, target, out_weights
+def _scatter_csc(out, values, slots, coef):
+    """out[slots[e, a, b]] += (coef[e, a] coef[e, b]) values[e, a, b], in element order."""
+    k, d = coef.shape
+    for e in range(k):
+        for a in range(d):
+            for b in range(d):
+                s = slots[e, a, b]
+                if s >= 0:
+                    out[s] += (coef[e, a] * coef[e, b]) * values[e, a, b]
 
 
 @njit(cache=True)
-def _add_at(out, index, values):
-    """out[index[i]] += values[i], in order."""
-    for i in range(index.shape[0]):
-        out[index[i]] += values[i]
+def _band_entries(position, coef, bandwidth):
+    """The entries (e, a, b) of element blocks in the lower band, in block order: (source:
+    flat index in the (k, d, d) blocks, target: flat index (i - j, j) in the Fortran
+    (bandwidth + 1, n) band storage, weight coef[e, a] coef[e, b]), for the reordered
+    unknowns i = position[e, a], j = position[e, b] (-1: not an unknown), i >= j."""
+    k, d = position.shape
+    count = 0
+    for e in range(k):
+        for a in range(d):
+            for b in range(d):
+                count += 0 <= position[e, b] <= position[e, a]
+    source = np.empty(count, np.int32)
+    target = np.empty(count, np.int32)
+    weight = np.empty(count)
+    n = 0
+    for e in range(k):
+        for a in range(d):
+            i = position[e, a]
+            for b in range(d):
+                j = position[e, b]
+                if 0 <= j <= i:
+                    source[n] = (e * d + a) * d + b
+                    target[n] = j * (bandwidth + 1) + i - j
+                    weight[n] = coef[e, a] * coef[e, b]
+                    n += 1
+    return source, target, weight
 
 
 @njit(cache=True)
@@ -145,25 +176,22 @@ def _scatter_add(out, values, source, target, weights):
         out[target[i]] += weights[i] * values[source[i]]
 
 
-def _narrow(index: np.ndarray) -> np.ndarray:
-    """``index`` as int32 when it fits (less memory to read per assembly)."""
-    fits = index.size == 0 or int(index.max()) < np.iinfo(np.int32).max
-    return index.astype(np.int32) if fits else index
+@njit(cache=True)
+def _add_at(out, index, values):
+    """out[index[i]] += values[i], in order."""
+    for i in range(index.shape[0]):
+        out[index[i]] += values[i]
 
 
-class _Plan:
-    """Where each family's entries go: per family (source, target, weights) arrays."""
-
-    def __init__(self, size: int, parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]]):
-        self.size = size
-        self.parts = [(_narrow(source), _narrow(target), w) for source, target, w in parts]
-
-    def scatter(self, values: list[np.ndarray | None]) -> np.ndarray:
-        out = np.zeros(self.size)
-        for v, (source, target, weights) in zip(values, self.parts, strict=True):
-            if v is not None:
-                _scatter_add(out, v.reshape(-1), source, target, weights)
-        return out
+def _padded(unknowns: list[np.ndarray]) -> np.ndarray:
+    """The families' unknowns (k_f, d_f) stacked into one (K, max d_f) array, -1 padded."""
+    width = max((u.shape[1] for u in unknowns), default=1)
+    out = np.full((sum(len(u) for u in unknowns), width), -1, dtype=np.int64)
+    row = 0
+    for u in unknowns:
+        out[row : row + len(u), : u.shape[1]] = u
+        row += len(u)
+    return out
 
 
 class DofAssembler:
@@ -180,27 +208,24 @@ class DofAssembler:
         local[dofmap.full] = dofmap.reduced
         coef = np.zeros(n_dofs)
         coef[dofmap.full] = dofmap.coef
-        # (source, rows, cols, weights) per family: entries between two unknowns
-        families = [
-            _block_entries(np.asarray(dofs, np.int64), local, coef) for dofs in element_dofs
-        ]
-        # the diagonal family (masses, damping) is always in the pattern
-        diagonal = np.arange(len(dofmap.full))
-        families.append((diagonal, dofmap.reduced, dofmap.reduced, dofmap.coef**2))
+        # per family: (unknown of each local DOF or -1, its map coefficient); the last family
+        # is the diagonal one (masses, damping), always in the pattern
+        self._families = [(local[dofs], coef[dofs]) for dofs in element_dofs]
+        self._families.append((dofmap.reduced[:, None], dofmap.coef[:, None]))
         self._diagonal_dofs = dofmap.full
-        self._families = families
-        rows = np.concatenate([f[1] for f in families])
-        cols = np.concatenate([f[2] for f in families])
-        indptr, indices, slot = _csc_pattern(rows, cols, n)
+        indptr, indices = _csc_pattern(_padded([u for u, _ in self._families]), n)
         self._indptr, self._indices = indptr.astype(np.int32), indices.astype(np.int32)
-        self._slot = slot  # of each family's entries in turn, in the CSC data
-        self._csc = None  # plan of the CSC data, built on the first call of hessian()
-        self._band = None  # (plan, perm, bandwidth), built on the first call of system()
+        self._slots = None  # CSC slots per family, found on the first call of hessian()
+        self._band = None  # (band entries per family, perm, bandwidth), built by system()
         self._element_dofs = element_dofs
         self.dofmap = dofmap
 
     def _values(self, blocks: list[np.ndarray], diagonal: np.ndarray | None):
-        return [*blocks, None if diagonal is None else diagonal[self._diagonal_dofs]]
+        """Element blocks per family (k, d, d), the diagonal family's as (k, 1, 1) or None."""
+        return [
+            *blocks,
+            None if diagonal is None else diagonal[self._diagonal_dofs].reshape(-1, 1, 1),
+        ]
 
     def hessian(self, blocks: list[np.ndarray], diagonal: np.ndarray | None = None):
         """Hessian over the unknowns from element Hessians (same order as ``element_dofs``):
@@ -209,14 +234,16 @@ class DofAssembler:
         ``diagonal`` (length n_dofs) is added to the diagonal of the model's Hessian (masses,
         damping) when given.
         """
-        if self._csc is None:
-            ends = np.cumsum([len(f[0]) for f in self._families])
-            slots = np.split(self._slot, ends[:-1])
-            self._csc = _Plan(
-                len(self._indices),
-                [(f[0], s, f[3]) for f, s in zip(self._families, slots, strict=True)],
-            )
-        data = self._csc.scatter(self._values(blocks, diagonal))
+        if self._slots is None:
+            self._slots = [
+                _csc_slots(unknowns, self._indptr, self._indices) for unknowns, _ in self._families
+            ]
+        data = np.zeros(len(self._indices))
+        for values, slots, (_, coef) in zip(
+            self._values(blocks, diagonal), self._slots, self._families, strict=True
+        ):
+            if values is not None:
+                _scatter_csc(data, values, slots, coef)
         if self.n <= DENSE_LIMIT:  # small: dense, as the stability certificate reads it
             columns = np.repeat(np.arange(self.n), np.diff(self._indptr))
             dense = np.zeros(self.n * self.n)
@@ -236,10 +263,13 @@ class DofAssembler:
         :meth:`hessian`'s matrix when the band would be too wide (``BAND_WORK_LIMIT``)."""
         if self._band is None:
             self._band = self._band_plan()
-        plan, perm, bandwidth = self._band
-        if plan is None:
+        entries, perm, bandwidth = self._band
+        if entries is None:
             return self.hessian(blocks, diagonal)
-        band = plan.scatter(self._values(blocks, diagonal))
+        band = np.zeros(self.n * (bandwidth + 1))
+        for values, family in zip(self._values(blocks, diagonal), entries, strict=True):
+            if values is not None:
+                _scatter_add(band, values.reshape(-1), *family)
         return SymmetricBand(
             band.reshape(bandwidth + 1, self.n, order="F"), perm, (self._indices, self._indptr)
         )
@@ -255,8 +285,9 @@ class DofAssembler:
         return self.dofmap.reduce(scatter_gradient(self.n_dofs, self._element_dofs, products))
 
     def _band_plan(self):
-        """(plan, perm, bandwidth) of the lower band in the narrower of the given order and
-        reverse Cuthill-McKee; plan is None when the band does not pay."""
+        """(per family: its ``_band_entries``; perm; bandwidth) of the lower band in the
+        narrower of the given order and reverse Cuthill-McKee; the entries are None when the
+        band does not pay."""
         n = self.n
         pattern = csr_matrix((np.ones(len(self._indices)), self._indices, self._indptr), (n, n))
         candidates = [np.arange(n)]
@@ -272,8 +303,11 @@ class DofAssembler:
         inverse, perm, bandwidth = best
         if n * (bandwidth + 1) ** 2 > BAND_WORK_LIMIT:
             return None, perm, bandwidth
-        parts = [_band_entries(*family, inverse, bandwidth) for family in self._families]
-        return _Plan(n * (bandwidth + 1), parts), perm, bandwidth
+        entries = [
+            _band_entries(np.where(unknowns >= 0, inverse[unknowns], -1), coef, bandwidth)
+            for unknowns, coef in self._families
+        ]
+        return entries, perm, bandwidth
 
 
 def scatter_gradient(
