@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from scipy.sparse import csc_matrix
 
+import gridshell.solvers.linalg as linalg
 from gridshell.solvers.banded import SymmetricBand
 from gridshell.solvers.linalg import (
     factor_symmetric,
@@ -116,7 +117,7 @@ def _scan(H, mu, growth, max_tries):
 
 @pytest.mark.parametrize("seed", range(5))
 @pytest.mark.parametrize("growth", [4.0, 10.0])
-def test_bisected_shift_is_the_first_definite_one(seed, growth):
+def test_searched_shift_is_the_first_definite_one(seed, growth):
     for mu in (1e-6, 1e-3, 0.1, 3.0):
         dense, perm = _banded_matrix(40, 4, -1.0, seed)
         H = _band(dense, perm, 4)
@@ -130,6 +131,22 @@ def test_bisected_shift_is_the_first_definite_one(seed, growth):
             )
     k, factor = first_definite_shift(H, 1e-12, 1.5, 3)
     assert (k, factor) == (3, None)
+
+
+def test_a_small_shift_is_found_in_few_factorisations(monkeypatch):
+    """Galloping from the smallest shift: the k-th shift after about 2 log2(k) + 1 Cholesky
+    factorisations (k = 1: one; a bisection over all 12 shifts needs four or five)."""
+    dense, perm = _banded_matrix(40, 4, -1.0, 0)
+    H = _band(dense, perm, 4)
+    lowest = np.linalg.eigvalsh(dense)[0]
+    calls = []
+    original = linalg.factor_symmetric
+    monkeypatch.setattr(linalg, "factor_symmetric", lambda M: calls.append(1) or original(M))
+    for k, expected_calls in ((1, 1), (2, 2), (3, 4), (5, 6)):
+        calls.clear()
+        mu = -lowest * 10.0 ** (1.5 - k)  # mu_k = 10^(k-1) mu is the first above -lowest
+        assert first_definite_shift(H, mu, 10.0, 12)[0] == k
+        assert len(calls) == expected_calls
 
 
 @pytest.mark.parametrize("n", [50, 300, 900])

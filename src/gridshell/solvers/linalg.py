@@ -117,8 +117,10 @@ def first_definite_shift(H, mu: float, growth: float, max_tries: int):
     """(k, factor of H + mu_k I) for the first k <= ``max_tries`` of the shifts mu_1 = mu,
     mu_(k+1) = growth mu_k that make the indefinite H positive definite, or (max_tries, None).
 
-    A larger shift keeps a positive definite matrix positive definite, so bisection finds the k
-    that trying k = 1, 2, ... in turn would, with about log2(max_tries) + 1 factorisations."""
+    A larger shift keeps a positive definite matrix positive definite, so a galloping search
+    (k = 1, 2, 4, ... until definite, then bisection between the last two) finds the k that
+    trying k = 1, 2, ... in turn would, with about 2 log2(k) + 1 factorisations: the shift
+    needed is usually one of the first few (k = 1..4 on the gridshells)."""
     shifts = [mu]
     for _ in range(max_tries - 1):
         shifts.append(shifts[-1] * growth)
@@ -127,11 +129,15 @@ def first_definite_shift(H, mu: float, growth: float, max_tries: int):
         factor, definite = factor_symmetric(shifted(H, shifts[k - 1]))
         return factor if definite else None
 
-    best = definite_factor(max_tries)
-    if best is None:
-        return max_tries, None
-    low, high = 0, max_tries  # H + mu_low I is indefinite (mu_0 = 0), H + mu_high I is not
-    while high - low > 1:
+    low, high, best = 0, 1, None  # H + mu_low I is indefinite (mu_0 = 0)
+    while True:
+        best = definite_factor(high)
+        if best is not None:
+            break
+        if high == max_tries:
+            return max_tries, None
+        low, high = high, min(2 * high, max_tries)
+    while high - low > 1:  # H + mu_high I is positive definite
         middle = (low + high) // 2
         factor = definite_factor(middle)
         if factor is None:
@@ -155,8 +161,8 @@ def lowest_mode(H, tol: float = 1e-8) -> tuple[float, np.ndarray] | None:
     if not issparse(H) and not isinstance(H, SymmetricBand):
         values, vectors = eigh(H, subset_by_index=[0, 0], check_finite=False)
         return (float(values[0]), vectors[:, 0]) if values[0] < 0 else None
-    if factor_symmetric(H)[1]:
-        return None
+    # no test of H itself first (callers ask about an H known to be indefinite): for a positive
+    # definite H the smallest shift is definite and eigsh finds a positive eigenvalue
     diag = np.abs(H.diagonal())
     mu = 1e-6 * (diag.mean() if diag.size and diag.mean() > 0 else 1.0)
     tries, factor = first_definite_shift(H, mu, 10.0, 12)
