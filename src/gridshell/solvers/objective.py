@@ -39,7 +39,7 @@ class Potential:
     ):
         self.model = model
         self.q_full = q_full
-        self.force = np.zeros(model.n_dofs) if force is None else force
+        self.force = force  # None: no external force (skips its two full-length operations)
         self.inertia = inertia
         self.diagonal = None
         if inertia is not None:
@@ -56,8 +56,10 @@ class Potential:
     def __call__(self, r: np.ndarray, want_hessian: bool):
         q = self.full(r)
         energy, grad, blocks = self.model.evaluate(q, want_hessian)
-        phi = energy - self.force @ q
-        grad = grad - self.force
+        phi = energy
+        if self.force is not None:
+            phi = energy - self.force @ q
+            grad = grad - self.force
         if self.inertia is not None:
             m, dt = self.inertia.mass, self.inertia.dt
             dq = q - self.inertia.q_pred
