@@ -1,10 +1,16 @@
 """Load a page in Debian's headless Chromium over the DevTools protocol (``--remote-debugging-
 pipe``: JSON messages ending in NUL on file descriptors 3 and 4, no network port) and report
 what a person would see: console errors, uncaught exceptions, failed or non-local requests, the
-DOM state after a readiness check, and a PNG screenshot."""
+DOM state after a readiness check, and a PNG screenshot.
+
+Run as a script it screenshots a viewer page (the figure in docs/figures/ is made so)::
+
+    python tests/reporting/chromium.py results/viewer/DESIGN.html OUT.png [--size 960 600]
+"""
 
 from __future__ import annotations
 
+import argparse
 import base64
 import contextlib
 import json
@@ -170,3 +176,41 @@ def load_page(path: Path, ready_js: str, size=(1400, 800), timeout: float = 60) 
         shutil.rmtree(profile, ignore_errors=True)
     report.seconds = time.monotonic() - start
     return report
+
+
+#: Resolves to true once a plotly page has drawn its WebGL scene (two animation frames after
+#: the first canvas appears), to false after 30 s.
+PLOT_DRAWN = """new Promise((resolve) => {
+  const start = Date.now();
+  (function poll() {
+    const plot = document.querySelector('.js-plotly-plot');
+    if (plot && plot._fullLayout && document.querySelector('.gl-container canvas')) {
+      requestAnimationFrame(() => requestAnimationFrame(() => resolve(true)));
+      return;
+    }
+    if (Date.now() - start > 30000) { resolve(false); return; }
+    setTimeout(poll, 100);
+  })();
+})"""
+
+
+def main(argv=None) -> int:
+    """Screenshot a viewer page as a PNG; exit 1 (writing nothing) on a page error."""
+    parser = argparse.ArgumentParser(description="Screenshot a page in headless Chromium.")
+    parser.add_argument("page", type=Path)
+    parser.add_argument("out", type=Path)
+    parser.add_argument("--size", type=int, nargs=2, default=(960, 600), metavar=("W", "H"))
+    args = parser.parse_args(argv)
+    if CHROMIUM is None:
+        parser.error("no chromium (apt-get install chromium)")
+    report = load_page(args.page, PLOT_DRAWN, tuple(args.size))
+    if report.errors or report.ready is not True:
+        print("\n".join(report.errors) or "the plot never drew")
+        return 1
+    args.out.write_bytes(report.screenshot)
+    print(f"wrote {args.out} ({len(report.screenshot) // 1024} KiB)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

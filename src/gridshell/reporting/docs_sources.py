@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 STUDY = "snakemake -c2 (config/config.yaml)"
+TIMBER = "snakemake -c2 --configfile config/timber.yaml"
 
 
 @dataclass(frozen=True)
@@ -248,6 +249,14 @@ def _pipeline_jobs(path: Path) -> str:
     return table.to_markdown(index=False, floatfmt=".1f", missingval="")
 
 
+def _cut_list_rods(path: Path) -> str:
+    """The rods table of a design's cut list (``cutlist.md``; lengths and stations in mm)."""
+    _, found, rest = path.read_text(encoding="utf-8").partition("## Rods")
+    if not found:
+        raise ValueError(f"{path}: no '## Rods' section")
+    return rest.partition("## Crossings")[0].strip()
+
+
 SOURCES = {
     "summary": Source("results/tables/summary.md", STUDY),
     "summary_runs": Source("results/tables/summary.csv", STUDY, _summary_runs),
@@ -301,5 +310,8 @@ SOURCES = {
     "sensitivity": Source("results/benchmarks/sensitivity.md", "python benchmarks/sensitivity.py"),
     "optimizers": Source(
         "results/benchmarks/optimizers/optimizers.md", "python benchmarks/optimizers.py"
+    ),
+    "timber_cutlist_hemisphere": Source(
+        "results/build/hemisphere-lath_10_cmaes_s0/cutlist.md", TIMBER, _cut_list_rods
     ),
 }
