@@ -33,7 +33,7 @@ search:
     max_stall_generations: 5
   cmaes:
     max_evaluations: 1500
-    restarts: 1
+    restarts: 2
 
 reference:
   solver: static

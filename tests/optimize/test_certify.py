@@ -66,8 +66,10 @@ def test_certified_design_is_valid_and_no_worse_than_the_candidates(certified):
 
 def test_local_phase_improves_on_the_table2_design(certified):
     """The paper's design is feasible but not optimal at the reference resolution: a few
-    SLSQP iterations with exact gradients lower its fitness."""
-    assert certified.fitness < 0.99 * certified.evaluated_fitness[0]
+    SLSQP iterations with exact gradients lower its fitness (by 0.8 %: nearby steps that make a
+    rod loop at 8 edges per cell are refused)."""
+    assert certified.fitness < 0.995 * certified.evaluated_fitness[0]
+    assert any(reason.startswith("rod loop") for reason in certified.evaluated_reasons)
 
 
 def test_run_records_the_certification(tmp_path):
@@ -80,6 +82,7 @@ def test_run_records_the_certification(tmp_path):
         out=out,
         fitness_settings=SEARCH,
         cmaes_settings=CMAESSettings(population_size=4, sigma0=0.02, max_evaluations=8),
+        start="paper",
         certify=True,
         certify_settings=CertifySettings(simulation=REFERENCE, candidates=2, max_iterations=2),
     )

@@ -198,7 +198,7 @@ def test_refinement_does_not_worsen_a_valid_design_and_counts_its_simulations(mo
         return simulate(design, settings, warm_start)
 
     monkeypatch.setattr(refine_module, "simulate", counting)
-    start = TABLE2.genes + np.array([0.02, -0.01, 0.01, 0.0, 0.01, -0.01])
+    start = TABLE2.genes + np.array([0.01, -0.005, 0.005, 0.0, 0.005, -0.005])
     ev = FitnessEvaluator(TARGET, 5, FITNESS)
     start_fitness = ev.evaluate(start)[0][0]
     lower, upper = gene_bounds(TABLE2.gene_names, FITNESS.constraints)

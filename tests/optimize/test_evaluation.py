@@ -1,5 +1,6 @@
 """Fig. 8 fitness: checks before and after the simulation, graded values, cache, workers."""
 
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -9,7 +10,7 @@ import gridshell.optimize.evaluation as evaluation
 from gridshell.design.design import paper_design
 from gridshell.mechanics.presets import PRESETS
 from gridshell.optimize.evaluation import STAGE_PENALTY, FitnessEvaluator, FitnessSettings
-from gridshell.simulation import SimulationSettings, simulate
+from gridshell.simulation import LOOP_DISTANCE_REL, SimulationSettings, simulate
 
 FAST = SimulationSettings(nodes_per_cell=2)
 TABLE2 = paper_design("hemisphere")
@@ -75,16 +76,36 @@ def test_a_valid_design_scores_eq22_of_its_simulation(counted):
     assert fitness[0] == expected
 
 
-def _shape(z_min: float, max_strain: float) -> SimpleNamespace:
-    """A converged, stable simulation outcome with the given lowest node and strain."""
+def _shape(z_min: float, max_strain: float, station_max: float = 0.01) -> SimpleNamespace:
+    """A converged, stable simulation outcome with the given lowest node, strain and largest
+    station distance (relative to R_eq)."""
     return SimpleNamespace(
         converged=True,
         stability=SimpleNamespace(stable=True),
         gc7_ok=z_min >= 0,
         z_min=z_min,
         max_strain=max_strain,
-        fit=SimpleNamespace(equivalent_radius=0.5, fitness=0.01),
+        fit=SimpleNamespace(
+            equivalent_radius=0.5,
+            fitness=0.01,
+            station_max_distance_rel=station_max,
+            loop=station_max > LOOP_DISTANCE_REL,
+        ),
     )
+
+
+def test_a_rod_loop_fails_the_shape_checks_graded_by_its_excess():
+    settings = FitnessSettings()
+    loop = evaluation.check_result(_shape(0.0, 0.005, 0.075), settings)
+    assert loop.fitness == np.inf
+    assert loop.reason == "rod loop: a station 7.5 % of R_eq from the target (bound 5 %)"
+    assert loop.graded == pytest.approx(0.01 + 0.5)  # 7.5 / 5 - 1
+    both = evaluation.check_result(_shape(0.0, 0.02, 0.075), settings)
+    assert both.graded == pytest.approx(0.01 + 1.5) and "strain 0.02" in both.reason
+    admitted = evaluation.check_result(
+        _shape(0.0, 0.005, 0.075), replace(settings, reject_loops=False)
+    )
+    assert admitted.reason == evaluation.OK and admitted.fitness == 0.01
 
 
 def test_ground_and_strain_violations_share_one_graded_measure():
@@ -163,8 +184,9 @@ def test_two_workers_give_the_same_values_as_one():
     rng = np.random.default_rng(3)
     x = TABLE2.genes + rng.normal(0.0, 0.03, (5, 6))
     x = np.vstack([x, OUT_OF_BOUNDS, x[0]])
-    one = evaluator().evaluate(x)
-    with FitnessEvaluator(TABLE2.target, 5, FitnessSettings(simulation=FAST), workers=2) as ev:
+    settings = FitnessSettings(simulation=FAST, reject_loops=False)  # some rows loop
+    one = FitnessEvaluator(TABLE2.target, 5, settings).evaluate(x)
+    with FitnessEvaluator(TABLE2.target, 5, settings, workers=2) as ev:
         two = ev.evaluate(x)
     np.testing.assert_array_equal(two[0], one[0])
     assert two[1:] == one[1:]

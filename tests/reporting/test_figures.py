@@ -124,12 +124,16 @@ def test_summary_sets_the_goal_from_the_paper_and_its_own_design(hemisphere, his
 
 
 def test_a_rod_loop_makes_a_run_invalid_and_says_how_far(hemisphere, history):
-    looping = hemisphere.assign_attrs(fitness_check="ok").assign(
+    """The reference checks name a rod loop (gridshell.optimize.evaluation); the row says so
+    and gives the largest station distance."""
+    why = "rod loop: a station 7.31 % of R_eq from the target (bound 5 %)"
+    looping = hemisphere.assign_attrs(fitness_check=why).assign(
         rod_loop=1, station_max_distance_rel=0.0731
     )
     row = tables.summary([history], [looping], [hemisphere]).iloc[0]
     assert row["valid"] == "no" and row["meets goal (reference)"] == "no"
-    assert row["why not"] == "rod loop: a station 7.31 % of R_eq from the target (bound 5 %)"
+    assert row["why not"] == why
+    assert row["max distance / R_eq [%]"] == pytest.approx(7.31)
 
 
 def test_rod_counts_without_a_table2_design_take_the_paper_value_as_goal():

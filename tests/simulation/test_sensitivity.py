@@ -3,12 +3,12 @@
 Every gene of the Table 2 hemisphere and Gaussian at 4 and 32 edges per cell: the design is
 re-solved at genes +- h by Newton from its own equilibrium (tight tolerance, same branch, same
 network), and the differences of positions, eq. (22) over the nodes and over the stations, the
-KS strain aggregate, the lowest node and a user function must match the sensitivities to 1e-5
-(relative). The step h = 1e-8 stays
-a tenth below the nearest topology change and the nearest kink of eq. (22) of every gene (each
-test checks it): at 32 edges per cell the nearest kink of the node mean is 2e-7 away, and the
-hemisphere's theta_x2 is 1e-5 rad from a topology change (rod x2's stub gets an edge fewer;
-the last test crosses it).
+KS aggregates of the strains and of the station distances, the lowest node and a user function
+must match the sensitivities to 1e-5 (relative). The step h = 1e-8 stays a tenth below the
+nearest topology change and the nearest kink of eq. (22) of every gene (each test checks it):
+at 32 edges per cell the nearest kink of the node mean is 2e-7 away, and the hemisphere's
+theta_x2 is 1e-5 rad from a topology change (rod x2's stub gets an edge fewer; the last test
+crosses it).
 """
 
 import dataclasses
@@ -17,10 +17,15 @@ import numpy as np
 import pytest
 
 from gridshell.design.design import Design, paper_design
-from gridshell.simulation import SimulationSettings, simulate
-from gridshell.simulation.sensitivity import (
+from gridshell.mechanics.stations import rod_stations, station_positions
+from gridshell.simulation import (
+    LOOP_DISTANCE_REL,
+    LOOP_KS_RHO,
+    SimulationSettings,
     equilibrium_sensitivity,
+    ks_max,
     output_gradients,
+    simulate,
     strain_ks,
 )
 
@@ -108,6 +113,24 @@ def test_strain_aggregate_and_lowest_node_match_resolved_equilibria(case):
         fd_z = _difference(pair, lambda r: r.positions[free, 2].min())
         scale = np.abs(out.d_heights[:, i]).max()  # a height like the others, so their scale
         assert abs(fd_z - out.d_z_min[i]) <= TOLERANCE * scale, gene
+
+
+def test_loop_aggregate_matches_resolved_equilibria(case):
+    """KS of the station distances over the rod-loop bound, against its value on the resolved
+    equilibria (the same stations, differenced through the closest points)."""
+    out, fit = case["out"], case["base"].fit
+    bound = LOOP_DISTANCE_REL * fit.equivalent_radius
+    largest = fit.station_max_distance / bound
+    assert largest <= out.loop_ks <= largest + np.log(20000) / LOOP_KS_RHO
+
+    def loop_ks(result):
+        stations = rod_stations(result.network)
+        at = station_positions(result.network, result.positions, stations)
+        return ks_max(case["design"].target.closest_points(at)[1] / bound, LOOP_KS_RHO)[0]
+
+    for i, pair in enumerate(case["pairs"]):
+        fd = _difference(pair, loop_ks)
+        assert _relative(fd, out.d_loop_ks[i]) <= TOLERANCE, case["design"].gene_names[i]
 
 
 def test_gradient_of_a_function_given_as_a_callable(case):

@@ -82,9 +82,9 @@ definitions:
       fitness:
         type: object
         propertyNames:
-          enum: [strain_limit, require_stable, final_angle_reading, graded, shape_penalty_weight,
-                 nodes_per_cell, radius_bounds, measure, utilisation_limit, max_total_iterations,
-                 rod]
+          enum: [strain_limit, require_stable, final_angle_reading, graded, reject_loops,
+                 shape_penalty_weight, nodes_per_cell, radius_bounds, measure, utilisation_limit,
+                 max_total_iterations, rod]
       ga:
         type: object
         propertyNames:
@@ -190,6 +190,7 @@ properties:
           require_stable: {type: boolean, default: true, description: "reject unstable equilibria"}
           final_angle_reading: {type: string, enum: [polar, parametric], default: polar, description: "reading of the final angles on an elliptic boundary"}
           graded: {type: ["boolean", "null"], default: null, description: "tell the optimizer graded finite penalties (true) or +inf (false) for infeasible designs; null: graded for CMA-ES, +inf for the GA as in the paper"}
+          reject_loops: {type: ["boolean", "null"], default: null, description: "a rod loop (a station farther than 5 % of R_eq from the target) fails the search's checks; null: for CMA-ES, not for the GA, whose initial chromosome has loops; the reference checks and the certification always reject them"}
           shape_penalty_weight: {type: number, exclusiveMinimum: 0, default: 1.0, description: "graded value of a simulated shape over the strain limit or below the ground: eq. (22) + weight * excess (gridshell.optimize.evaluation)"}
           nodes_per_cell: {type: integer, minimum: 1, default: 4, description: "rod edges per grid cell during the search"}
           radius_bounds:
@@ -224,7 +225,7 @@ properties:
         additionalProperties: false
         default: {}
         properties:
-          sigma0: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.08, description: "initial step in scaled genes for 10 rods; scaled by 2/(h-1) for more rods (gridshell.optimize.run_settings.rod_scaled_sigma0)"}
+          sigma0: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.15, description: "initial step in scaled genes for 10 rods; scaled by 2/(h-1) for more rods (gridshell.optimize.run_settings.rod_scaled_sigma0)"}
           population_size: {type: [integer, "null"], minimum: 2, default: null, description: "first run's population (null: 4 + 3 ln d)"}
           max_evaluations: {type: integer, minimum: 1, default: 5000, description: "fitness evaluations over all restarts"}
           restarts: {type: integer, minimum: 0, default: 2}

@@ -14,15 +14,16 @@ continuation, finished at the reference resolution, :mod:`gridshell.simulation.n
    one nearest to validity by the graded value of :mod:`gridshell.optimize.evaluation`), on
    the genes scaled to their bounds: it minimises the search's eq. (22) measure subject to the
    KS aggregate of the axial strains <= the strain limit (a smooth upper bound of the largest
-   strain, :func:`gridshell.simulation.sensitivity.strain_ks`) and the lowest free node >= 0
-   (GC7), all with the exact gradients of the equilibrium
-   (:mod:`gridshell.simulation.sensitivity`). Each point is a fresh reference simulation, the
-   same protocol the final re-simulation repeats. A point where the gradients do not exist
-   (GC1-GC6 or reachability fail, no stable equilibrium, a topology change of the network)
-   scores ten times the last objective, so the line search steps back from it.
-3. **Answer.** The best valid design of all reference evaluations, preferring those without a
-   rod loop (:attr:`gridshell.simulation.shape_fit.ShapeFit.loop`). When there is none, the
-   search's best design is kept and the reason says why it fails at the reference resolution.
+   strain, :func:`gridshell.simulation.strain_ks`), the KS aggregate of the stations'
+   distances to the target <= the rod-loop bound and the lowest free node >= 0 (GC7), all
+   with the exact gradients of the equilibrium (:mod:`gridshell.simulation.outputs`). Each
+   point is a fresh reference simulation, the same protocol the final re-simulation repeats.
+   A point where the gradients do not exist (GC1-GC6 or reachability fail, no stable
+   equilibrium, a topology change of the network) scores ten times the last objective, so the
+   line search steps back from it.
+3. **Answer.** The best valid design of all reference evaluations (a rod loop makes a design
+   invalid, :mod:`gridshell.optimize.evaluation`). When there is none, the search's best
+   design is kept and the reason says why it fails at the reference resolution.
 
 Every reference evaluation is recorded (genes, fitness, reason), and its simulation time, so
 the run can report its cost in simulations of the reference resolution.
@@ -128,7 +129,7 @@ def distinct_best(genes: np.ndarray, fitness: np.ndarray, k: int) -> np.ndarray:
 class _ReferencePoints:
     """Reference simulations of scaled genes ``u`` (cached), with the measure, its constraints
     and their gradients for SLSQP; every simulated point is recorded (genes, fitness or +inf,
-    reason, graded value, rod loop). A design that fails GC1-GC6 or reachability is not
+    reason, graded value). A design that fails GC1-GC6 or reachability is not
     simulated and not recorded."""
 
     def __init__(self, target, n: int, settings: FitnessSettings, lower, upper):
@@ -139,7 +140,6 @@ class _ReferencePoints:
         self.values: list[float] = []
         self.reasons: list[str] = []
         self.graded: list[float] = []
-        self.loops: list[bool] = []
         self.last = 1.0
         self.n_simulations = 0
 
@@ -161,7 +161,6 @@ class _ReferencePoints:
         self.values.append(verdict.fitness)
         self.reasons.append(verdict.reason)
         self.graded.append(verdict.graded)
-        self.loops.append(bool(result.converged and result.fit.loop))
         if not (result.converged and result.stability.stable):
             return None
         try:
@@ -191,14 +190,20 @@ class _ReferencePoints:
     def constraints(self, u):
         g, limit = self(u), self.settings.strain_limit
         if g is None:
-            return -np.ones(2)
-        return np.array([(limit - g.strain_ks) / limit, g.z_min / GROUND_SCALE])
+            return -np.ones(3)
+        return np.array([(limit - g.strain_ks) / limit, 1.0 - g.loop_ks, g.z_min / GROUND_SCALE])
 
     def constraint_gradients(self, u):
         g, limit = self(u), self.settings.strain_limit
         if g is None:
-            return np.zeros((2, len(u)))
-        return np.array([-g.d_strain_ks * self.span / limit, g.d_z_min * self.span / GROUND_SCALE])
+            return np.zeros((3, len(u)))
+        return np.array(
+            [
+                -g.d_strain_ks * self.span / limit,
+                -g.d_loop_ks * self.span,
+                g.d_z_min * self.span / GROUND_SCALE,
+            ]
+        )
 
 
 def certify(
@@ -213,7 +218,7 @@ def certify(
 ) -> CertifyOutcome:
     """Certify a search (all its evaluated ``search_genes`` (k, d) and ``search_fitness`` (k,),
     +inf infeasible) at the reference resolution; see the module docstring."""
-    reference = replace(fitness_settings, simulation=settings.simulation)
+    reference = replace(fitness_settings, simulation=settings.simulation, reject_loops=True)
     candidates = distinct_best(search_genes, search_fitness, settings.candidates)
     if len(candidates) == 0:
         raise ValueError("certify needs at least one feasible design of the search")
@@ -242,7 +247,8 @@ def certify(
         )
     genes, fitness = np.array(points.rows), np.array(points.values, dtype=float)
     reasons = points.reasons
-    answer = _answer(fitness, points.loops)
+    valid = np.flatnonzero(np.isfinite(fitness))
+    answer = int(valid[np.argmin(fitness[valid])]) if len(valid) else None
     if answer is None:
         why = reasons[0] if reasons else "GC1-GC6 or reachability fail"
         answer_genes, answer_fitness, answer_reason = candidates[0], float("inf"), why
@@ -267,13 +273,3 @@ def certify(
         simulation_time=time.perf_counter() - started,
         nodes_per_cell=settings.simulation.nodes_per_cell,
     )
-
-
-def _answer(fitness: np.ndarray, loops: list[bool]) -> int | None:
-    """Index of the best valid evaluation, those without a rod loop first; None if none."""
-    valid = np.isfinite(fitness)
-    if not valid.any():
-        return None
-    clean = valid & ~np.array(loops)
-    pool = clean if clean.any() else valid
-    return int(np.flatnonzero(pool)[np.argmin(fitness[pool])])

@@ -11,10 +11,12 @@ Checks, in order; the first one that fails gives ``+inf`` and its reason:
    ``ArithmeticError`` from building the rod network or solving -> ``"simulation failed:
    ..."``) and converged;
 5. its equilibrium is stable (when ``require_stable``);
-6. GC7, no node below the ground, the largest axial strain at most ``strain_limit`` and,
-   when ``utilisation_limit`` is set, the largest utilisation of the rods
-   (:mod:`gridshell.mechanics.stresses`) at most that limit (all are checked; the reason names
-   each one violated).
+6. GC7, no node below the ground, the largest axial strain at most ``strain_limit``, no rod
+   loop (no station farther than ``LOOP_DISTANCE_REL`` R_eq from the target,
+   :attr:`gridshell.simulation.shape_fit.ShapeFit.loop`; unless ``reject_loops`` is False) and,
+   when ``utilisation_limit`` is
+   set, the largest utilisation of the rods (:mod:`gridshell.mechanics.stresses`) at most that
+   limit (all are checked; the reason names each one violated).
 
 A design passing all of them scores eq. (22) (R_eq text reading) and the reason ``"ok"``:
 by default the paper's node mean (``SimulationResult.fit.fitness``), with
@@ -31,7 +33,8 @@ reachability excess ``worst_ratio - 1``, or, for a simulated shape that breaks G
 limit (one stage, ``"shape"``), the strain excess ``max_strain / strain_limit - 1`` plus the
 ground depth in units of ``strain_limit * R_eq`` (``-z_min / (strain_limit R_eq)``: with the
 1 % limit a node 1 % of R_eq below the ground weighs as much as a strain at twice the limit)
-plus the utilisation excess ``max_utilisation / utilisation_limit - 1``; 0 for the other
+plus the rod-loop excess ``max station distance / (LOOP_DISTANCE_REL R_eq) - 1`` plus the
+utilisation excess ``max_utilisation / utilisation_limit - 1``; 0 for the other
 stages. GC7 and strain share a stage because neither is nearer to a valid design than the
 other: with many rods the search crosses both (near the 26-rod Gaussian's initial chromosome,
 which strains beyond the limit, most samples also sink below the ground).
@@ -78,6 +81,7 @@ from gridshell.design.design import Design
 from gridshell.design.genes import check_rods_per_direction, gene_count
 from gridshell.design.layout import FinalAngleReading, check_final_angle_reading
 from gridshell.simulation import (
+    LOOP_DISTANCE_REL,
     FitnessMeasure,
     SimulationResult,
     SimulationSettings,
@@ -116,7 +120,12 @@ class FitnessSettings:
     ``measure``: the eq. (22) mean that scores a design, ``"node"`` (the paper's) or
     ``"station"`` (stations fixed in rest arc length, the same at every resolution);
     ``utilisation_limit``: largest admissible utilisation of the rods (1: the design strength;
-    None: not checked, the default), needs a section with design strengths.
+    None: not checked, the default), needs a section with design strengths;
+    ``reject_loops``: whether a rod loop fails the checks; None (the default) rejects them
+    everywhere except in the GA's search (:func:`gridshell.optimize.run.run_design`): the
+    area-based initial chromosome fits too loosely to pass (stations 17-97 % of R_eq from the
+    target), and the GA's death penalty needs a feasible one. The certification and the
+    reference checks always reject them.
     """
 
     strain_limit: float = 0.01
@@ -128,6 +137,7 @@ class FitnessSettings:
     shape_penalty_weight: float = 1.0
     measure: FitnessMeasure = "node"
     utilisation_limit: float | None = None
+    reject_loops: bool | None = None
 
     def __post_init__(self):
         for name in ("strain_limit", "shape_penalty_weight"):
@@ -193,6 +203,13 @@ def check_result(result: SimulationResult, settings: FitnessSettings) -> Evaluat
     if result.max_strain > settings.strain_limit:
         reasons.append(f"strain {result.max_strain:.4g} above the limit {settings.strain_limit:g}")
         measure += result.max_strain / settings.strain_limit - 1.0
+    fit = result.fit
+    if fit.loop and settings.reject_loops is not False:
+        reasons.append(
+            f"rod loop: a station {100 * fit.station_max_distance_rel:.3g} % of R_eq from the "
+            f"target (bound {100 * LOOP_DISTANCE_REL:g} %)"
+        )
+        measure += fit.station_max_distance_rel / LOOP_DISTANCE_REL - 1.0
     limit = settings.utilisation_limit
     if limit is not None and result.stresses.max_utilisation > limit:
         reasons.append(
@@ -200,7 +217,6 @@ def check_result(result: SimulationResult, settings: FitnessSettings) -> Evaluat
             f"({result.stresses.worst()})"
         )
         measure += result.stresses.max_utilisation / limit - 1.0
-    fit = result.fit
     fitness = float(fit.fitness if settings.measure == "node" else fit.station_fitness)
     if reasons:
         rejected = _reject("shape", "; ".join(reasons), measure, simulated=True)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -212,7 +213,8 @@ def run_design(
     fitness_settings : FitnessSettings, optional
         Constraints, strain limit, search resolution. With ``graded`` None, CMA-ES is told the
         graded values of infeasible designs (:mod:`gridshell.optimize.evaluation`) and the GA
-        +inf, as in the paper.
+        +inf, as in the paper; with ``reject_loops`` None, the GA's search admits rod loops
+        (its initial chromosome has them), CMA-ES's does not.
     progress : callable, optional
         Called with a :class:`GenerationReport` after each generation is written; an exception
         raised there stops the run, which can be resumed.
@@ -239,6 +241,8 @@ def run_design(
     n = check_rods_per_direction(n)
     settings = optimizer_settings(optimizer, n, ga_settings, cmaes_settings)
     fitness_settings = fitness_settings or FitnessSettings()
+    if fitness_settings.reject_loops is None:
+        fitness_settings = replace(fitness_settings, reject_loops=optimizer != "ga")
     names = gene_names(n, target.symmetric)
     lower, upper = gene_bounds(names, fitness_settings.constraints)
     begin = start_genes(target, n, fitness_settings.final_angle_reading, start)

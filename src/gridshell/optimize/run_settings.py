@@ -83,8 +83,9 @@ def config_differences(stored: str, current: str) -> list[str]:
 
 #: CMA-ES step for gridshell genes with 10 rods, in scaled units: the radius bounds are wide
 #: (0.1-3 m) next to the radii that matter (0.4-0.8 m), so the generic 0.25 throws most samples
-#: out of GC3-GC6; a third of it keeps most samples feasible.
-DESIGN_SIGMA0 = 0.08
+#: out of GC3-GC6; 0.15 keeps most samples feasible and still reaches the 10-rod Gaussian's
+#: better basin, which 0.08 misses (docs/inverse-design.md).
+DESIGN_SIGMA0 = 0.15
 
 
 def rod_scaled_sigma0(sigma0: float, n: int) -> float:

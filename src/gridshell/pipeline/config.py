@@ -122,6 +122,7 @@ def fitness_settings(search_config: Mapping) -> FitnessSettings:
         shape_penalty_weight=f["shape_penalty_weight"],
         measure=f["measure"],
         utilisation_limit=f["utilisation_limit"],
+        reject_loops=f["reject_loops"],
     )
 
 

@@ -98,7 +98,9 @@ def _checked_simulation(design: Design, config: Mapping, name: str) -> xr.Datase
     settings = reference_settings(config, fitness.simulation.section)
     result = simulate(design, settings)
     ds = simulation_dataset(result, design, settings)
-    ds.attrs["fitness_check"] = _verdict(design, result, replace(fitness, simulation=settings))
+    ds.attrs["fitness_check"] = _verdict(
+        design, result, replace(fitness, simulation=settings, reject_loops=True)
+    )
     return ds
 
 

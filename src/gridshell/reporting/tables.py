@@ -14,8 +14,8 @@
   largest station distance relative to R_eq, simulations and time.
 
 A run is *valid* when the search's checks pass at the reference resolution (converged, stable,
-GC7, strain at most the limit) and no rod loops (``rod_loop``: a station farther than
-``LOOP_DISTANCE_REL`` R_eq from the target). The *goal* is the lower of the paper's printed
+GC7, strain at most the limit, no rod loop: no station farther than ``LOOP_DISTANCE_REL`` R_eq
+from the target). The *goal* is the lower of the paper's printed
 fitness and that of the paper's own Table 2 design re-simulated at the same fidelity, where
 that design passes the same checks; for rod counts without a Table 2 design, the paper's
 printed value ("about 0.12" reads 0.12).
@@ -36,7 +36,6 @@ import pandas as pd
 import xarray as xr
 
 from gridshell.design.design import paper_reference
-from gridshell.simulation import LOOP_DISTANCE_REL
 from gridshell.surfaces import PAPER_TARGETS, paper_target
 
 
@@ -99,18 +98,10 @@ def _finite(value) -> float:
 
 
 def verdict(reference: xr.Dataset) -> tuple[bool, str]:
-    """(valid, why not) of a design at reference fidelity: the search's checks there
-    (attribute ``fitness_check``) and no rod loop."""
-    reasons = []
+    """(valid, why not) of a design at reference fidelity: the search's checks there, rod loops
+    included (attribute ``fitness_check``)."""
     check = reference.attrs.get("fitness_check", "")
-    if check != "ok":
-        reasons.append(check or "not checked")
-    if int(reference.rod_loop):
-        reasons.append(
-            f"rod loop: a station {100 * float(reference.station_max_distance_rel):.3g} % of "
-            f"R_eq from the target (bound {100 * LOOP_DISTANCE_REL:g} %)"
-        )
-    return not reasons, "; ".join(reasons)
+    return check == "ok", "" if check == "ok" else check or "not checked"
 
 
 def summary_row(history: xr.Dataset, reference: xr.Dataset, initial: xr.Dataset) -> dict:

@@ -3,14 +3,15 @@ sensitivities of its equilibrium to the genes, the search for other equilibria a
 comparison of two buckled shapes."""
 
 from gridshell.design.layout_derivatives import TopologyChangeError
-from gridshell.simulation.sensitivity import (
+from gridshell.simulation.outputs import (
+    LOOP_KS_RHO,
     STRAIN_KS_RHO,
-    EquilibriumSensitivity,
     OutputGradients,
-    equilibrium_sensitivity,
+    ks_max,
     output_gradients,
     strain_ks,
 )
+from gridshell.simulation.sensitivity import EquilibriumSensitivity, equilibrium_sensitivity
 from gridshell.simulation.settings import (
     JOINTS,
     MODELS,
@@ -32,6 +33,7 @@ __all__ = [
     "FITNESS_MEASURES",
     "JOINTS",
     "LOOP_DISTANCE_REL",
+    "LOOP_KS_RHO",
     "MODELS",
     "SOLVERS",
     "STRAIN_KS_RHO",
@@ -46,6 +48,7 @@ __all__ = [
     "TopologyChangeError",
     "check_fitness_measure",
     "equilibrium_sensitivity",
+    "ks_max",
     "output_gradients",
     "simulate",
     "simulate_network",

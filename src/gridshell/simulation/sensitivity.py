@@ -17,9 +17,9 @@ closed-form layout (:mod:`gridshell.design.layout_derivatives`, exact to about 1
 equilibrium is differenced. The full model is not covered: its reference frames depend on the
 loading path.
 
-Outputs (:func:`output_gradients`): eq. (22) over the nodes and over the stations, a KS
-aggregate of the axial strains, the lowest node (GC7) and every node's height; any function of
-the node positions through :meth:`EquilibriumSensitivity.gradient`.
+Outputs: any function of the node positions through :meth:`EquilibriumSensitivity.gradient`;
+the design outputs (eq. (22), strain and rod-loop aggregates, GC7) in
+:mod:`gridshell.simulation.outputs`.
 
 The genes keep the design's mirror symmetry, so when the equilibrium has mirror symmetries the
 solve runs on the unknowns of those symmetries (the same reduction the static solver uses; the
@@ -38,7 +38,7 @@ node where two nodes that are not mirror images tie.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -52,8 +52,6 @@ from gridshell.mechanics.network_derivatives import (
     rest_derivatives,
     topology_margins,
 )
-from gridshell.mechanics.prolongation import natural_splines
-from gridshell.mechanics.stations import rod_knots, rod_lengths, rod_stations
 from gridshell.mechanics.symmetry import symmetric_dofmap, symmetry_group
 from gridshell.simulation.settings import SimulationSettings
 from gridshell.simulation.simulate import (
@@ -66,10 +64,6 @@ from gridshell.solvers.linalg import factor_symmetric, solve_pivoted
 
 if TYPE_CHECKING:
     from gridshell.design.design import Design
-    from gridshell.surfaces import Target
-
-STRAIN_KS_RHO = 2e4
-"""Default weight rho of the KS aggregate of the axial strains (see :func:`strain_ks`)."""
 
 RESIDUAL_FACTOR = 10.0
 """An equilibrium's largest free force may exceed the result's Newton tolerance by this factor."""
@@ -233,155 +227,4 @@ def equilibrium_sensitivity(
         topology=topology,
         unknowns=dofs.description if len(group) > 1 else f"all {len(model.free)} free DOFs",
         definite=definite,
-    )
-
-
-def strain_ks(strain: np.ndarray, rho: float = STRAIN_KS_RHO) -> tuple[float, np.ndarray]:
-    """Kreisselmeier-Steinhauser aggregate of |strain| and its derivative with respect to the
-    strains: KS = s_max + log(sum_k exp(rho (s_k - s_max))) / rho over s = (strain, -strain).
-
-    Smooth everywhere (also where a strain changes sign) and bounds the largest strain:
-    max |strain| <= KS <= max |strain| + log(2 m) / rho for m strains (with the default rho and
-    2000 edges, at most 4e-4 above it)."""
-    if not rho > 0:
-        raise ValueError(f"the KS weight rho must be > 0, got {rho!r}")
-    s = np.concatenate([strain, -strain])
-    top = float(s.max())
-    w = np.exp(rho * (s - top))
-    total = float(w.sum())
-    w /= total
-    m = len(strain)
-    return top + np.log(total) / rho, w[:m] - w[m:]
-
-
-STATION_STEP = 1e-6
-"""Step (gene units) of the central difference that moves the stations' spline knots and arcs
-along their exact derivatives (see :func:`station_derivatives`)."""
-
-
-def station_derivatives(sensitivity: EquilibriumSensitivity):
-    """The network's stations (:mod:`gridshell.mechanics.stations`) on the equilibrium:
-    ``(stations, positions (S, 3), d positions (S, 3, G), d weights (S, G))``, m per gene unit.
-
-    A station is the natural cubic spline through its rod's nodes in rest arc length, at a fixed
-    fraction of the rod's rest length, weighted by a fixed share of it. Its derivative is the
-    spline of the nodes' derivatives (the spline is linear in its values) plus the move of the
-    knots and of the station along the rest geometry's exact derivatives, at fixed node
-    positions; that part, a smooth function of the knots and the arc (C2 where a station crosses
-    a knot), is a central difference with step ``STATION_STEP`` (error near 1e-10). All
-    splines go through one banded solve.
-    """
-    s, net = sensitivity, sensitivity.network
-    n_genes = len(s.gene_names)
-    stations = rod_stations(net)
-    lengths = rod_lengths(net)
-    ends, d_ends = net.rod_rest_ends, s.rest.rod_rest_ends
-    direction = (ends[:, 1] - ends[:, 0]) / lengths[:, None]
-    d_lengths = np.einsum("rc,rcg->rg", direction, d_ends[:, 1] - d_ends[:, 0])[stations.rod]
-    d_arc = (stations.arc / lengths[stations.rod])[:, None] * d_lengths
-    d_weights = (stations.weights / lengths[stations.rod])[:, None] * d_lengths
-    per_rod = [stations.rod == r for r in range(len(net.rods))]
-    knots, values, at = rod_knots(net), [s.positions[rod] for rod in net.rods], []
-    columns = [  # positions and their derivatives for all genes, as columns of one spline
-        np.hstack([s.positions[rod], s.dx_dp[rod].reshape(len(rod), -1)]) for rod in net.rods
-    ]
-    both = natural_splines(knots, columns, [stations.arc[m] for m in per_rod])
-    positions, d_at = both[:, :3], both[:, 3:].reshape(-1, 3, n_genes)
-    moved_knots = []
-    for i in range(n_genes):
-        for t in (STATION_STEP, -STATION_STEP):
-            shifted = replace(
-                net,
-                rest_positions=net.rest_positions + t * s.rest.positions[..., i],
-                rod_rest_ends=ends + t * d_ends[..., i],
-            )
-            moved_knots += rod_knots(shifted)
-            at += [(stations.arc + t * d_arc[:, i])[m] for m in per_rod]
-    moved = natural_splines(moved_knots, values * (2 * n_genes), at)
-    moved = moved.reshape(n_genes, 2, len(stations), 3)
-    d_at += np.moveaxis(moved[:, 0] - moved[:, 1], 0, -1) / (2.0 * STATION_STEP)
-    return stations, positions, d_at, d_weights
-
-
-def _mean_residual(target: Target, at, d_at, weights, d_weights, moving):
-    """Weighted mean of |Γ| over points ``at`` (P, 3) and its derivative (G,), from the
-    points' derivatives (P, 3, G) and the weights' (P,) and theirs (P, G); with the first-order
-    gene step (G,) at which one of the ``moving`` points' residual changes sign (a kink)."""
-    gamma = target.residual(at)
-    d_gamma = np.einsum("pc,pcg->pg", target.residual_gradient(at), d_at)
-    total = float(weights.sum())
-    value = float(weights @ np.abs(gamma)) / total
-    d_value = (np.abs(gamma) @ d_weights + (weights * np.sign(gamma)) @ d_gamma) / total
-    d_value -= value * d_weights.sum(axis=0) / total
-    with np.errstate(divide="ignore", invalid="ignore"):
-        kink = np.abs(gamma[moving])[:, None] / np.abs(d_gamma[moving])
-    return value, d_value, np.nan_to_num(kink, nan=np.inf).min(axis=0, initial=np.inf)
-
-
-@dataclass(frozen=True)
-class OutputGradients:
-    """Outputs of an equilibrium and their derivatives with respect to the genes (G,).
-
-    ``fitness``: eq. (22) over the nodes (R_eq as in the text); ``fitness_margin`` (G,): the
-    first-order gene step at which a free node's residual changes sign, a kink of eq. (22).
-    ``station_fitness`` and ``station_margin``: the same over the stations (the rest-length
-    mean of :mod:`gridshell.mechanics.stations`; its kinks where a station's residual changes
-    sign).
-    ``strain_ks`` with weight ``ks_rho``: the smooth aggregate of :func:`strain_ks`, next to the
-    exact ``max_strain``. ``z_min``: height of the lowest free node (GC7; prescribed ends stay
-    at z = 0), differentiable where no other node that is not its mirror image ties with it.
-    ``d_heights`` (N, G): every node's height.
-    """
-
-    fitness: float
-    d_fitness: np.ndarray
-    fitness_margin: np.ndarray
-    station_fitness: float
-    d_station_fitness: np.ndarray
-    station_margin: np.ndarray
-    max_strain: float
-    strain_ks: float
-    d_strain_ks: np.ndarray
-    ks_rho: float
-    z_min: float
-    d_z_min: np.ndarray
-    d_heights: np.ndarray
-
-
-def output_gradients(
-    sensitivity: EquilibriumSensitivity, target: Target, ks_rho: float = STRAIN_KS_RHO
-) -> OutputGradients:
-    """Eq. (22) over the nodes and over the stations, the KS aggregate of the strains, the lowest
-    free node and all node heights, with their derivatives with respect to the genes (see
-    :class:`OutputGradients`)."""
-    s, x, net = sensitivity, sensitivity.positions, sensitivity.network
-    radius = target.equivalent_radius("text")
-    free = np.zeros(len(x), dtype=bool)
-    free[net.free_nodes] = True
-    ones = np.ones(len(x))
-    fitness, d_fitness, kinks = _mean_residual(
-        target, x, s.dx_dp, ones, np.zeros_like(s.dx_dp[:, 0]), free
-    )
-    stations, at, d_at, d_weights = station_derivatives(s)
-    inner = (stations.arc > 0.0) & (stations.arc < rod_lengths(net)[stations.rod])
-    station_fitness, d_station, station_kinks = _mean_residual(
-        target, at, d_at, stations.weights, d_weights, inner
-    )
-    strain = np.linalg.norm(x[net.edges[:, 1]] - x[net.edges[:, 0]], axis=1) / net.rest_lengths
-    ks, weights = strain_ks(strain - 1.0, ks_rho)
-    lowest = net.free_nodes[int(np.argmin(x[net.free_nodes, 2]))]
-    return OutputGradients(
-        fitness=fitness / radius,
-        d_fitness=d_fitness / radius,
-        fitness_margin=kinks,
-        station_fitness=station_fitness / radius,
-        d_station_fitness=d_station / radius,
-        station_margin=station_kinks,
-        max_strain=float(np.abs(strain - 1.0).max()),
-        strain_ks=ks,
-        d_strain_ks=weights @ s.strain_derivatives(),
-        ks_rho=float(ks_rho),
-        z_min=float(x[lowest, 2]),
-        d_z_min=s.dx_dp[lowest, 2].copy(),
-        d_heights=s.dx_dp[:, 2].copy(),
     )
