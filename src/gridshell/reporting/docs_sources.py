@@ -305,6 +305,9 @@ SOURCES = {
     "forward_sweep": Source(
         "results/benchmarks/forward_sweep.md", "python benchmarks/forward.py --sweep"
     ),
+    "full_symmetry": Source(
+        "results/benchmarks/full_symmetry.md", "python benchmarks/full_symmetry.py"
+    ),
     "equilibria": Source("results/benchmarks/equilibria.md", "python benchmarks/equilibria.py"),
     "stations": Source("results/benchmarks/stations.md", "python benchmarks/stations.py"),
     "sensitivity": Source("results/benchmarks/sensitivity.md", "python benchmarks/sensitivity.py"),
