@@ -94,9 +94,13 @@ class Instrumented:
             self._patch_method(cls, "solve", "factorisation", counted=False)
         for name in ("hessian", "system"):
             self._patch_method(DofAssembler, name, "assembly", counted=True)
-        for cls in (CentrelineModel, FullModel):
+        for cls, name in (
+            (CentrelineModel, "evaluate"),
+            (CentrelineModel, "solver_evaluate"),  # one element per mirror orbit
+            (FullModel, "evaluate"),
+        ):
             self._patch_method(
-                cls, "evaluate", "assembly", False, lambda _, q, want_hessian=True: want_hessian
+                cls, name, "assembly", False, lambda _, q, want_hessian=True: want_hessian
             )
         return self
 

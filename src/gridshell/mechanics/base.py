@@ -61,11 +61,19 @@ class NetworkModel:
         all free DOFs, the free-DOF assembler (and the plans it has made) serves again."""
         self.dofs = dofmap
         free = self._free_assembler
-        self.assembler = (
-            free
-            if dofmap.same_as(free.dofmap)
-            else DofAssembler(self.n_dofs, dofmap, self.element_dofs)
-        )
+        self._assembler = free if dofmap.same_as(free.dofmap) else None
+
+    @property
+    def assembler(self) -> DofAssembler:
+        """The assembler of :meth:`evaluate`'s blocks onto the unknowns of ``dofs``, built on
+        first use (a solver on one element per mirror orbit may never ask for it)."""
+        if self._assembler is None:
+            self._assembler = DofAssembler(self.n_dofs, self.dofs, self.element_dofs)
+        return self._assembler
+
+    @assembler.setter
+    def assembler(self, assembler: DofAssembler) -> None:
+        self._assembler = assembler
 
     def mirror_dofmap(self, group: list[tuple[np.ndarray, np.ndarray]]) -> DofMap:
         """The unknowns of the configurations that the mirrors ``group`` keep
@@ -76,6 +84,13 @@ class NetworkModel:
         """The reference directors a1 (E, 3) that twist angles are measured from; None
         without twist DOFs."""
         return None
+
+    def solver_evaluate(self, q: np.ndarray, want_hessian: bool = True):
+        """What the solvers minimise on their unknowns: energy (J), gradient (N), element
+        Hessian blocks (or None) and the assembler of those blocks onto the unknowns; here
+        :meth:`evaluate` and the model's assembler (a model may evaluate fewer elements when
+        that gives the same values on the unknowns)."""
+        return (*self.evaluate(q, want_hessian), self.assembler)
 
     def free_hessian(self, q: np.ndarray):
         """Elastic Hessian over ALL free DOFs at ``q`` (CSC), whatever unknowns the solvers use:

@@ -28,10 +28,11 @@ from gridshell.mechanics.energies.bending import bend_batch
 from gridshell.mechanics.energies.stretching import stretch_batch
 from gridshell.mechanics.joints import SpringJoints
 from gridshell.mechanics.network import RodNetwork
+from gridshell.mechanics.orbits import MirrorOrbits, mirror_orbits
 from gridshell.mechanics.section import Section
 from gridshell.mechanics.stresses import curvature_binormals
 from gridshell.solvers.assembly import scatter_gradient
-from gridshell.solvers.dofmap import node_dofs
+from gridshell.solvers.dofmap import DofMap, node_dofs
 
 
 class CentrelineModel(NetworkModel):
@@ -50,6 +51,43 @@ class CentrelineModel(NetworkModel):
         self._stretch_dofs = node_dofs(network.edges)
         self._bend_dofs = node_dofs(network.stencils)
         self.assembler = self.build_assembler([self._stretch_dofs, self._bend_dofs])
+        self._orbits: MirrorOrbits | None = None  # of the current mirror reduction
+
+    def use_dofmap(self, dofmap: DofMap) -> None:
+        """As :meth:`NetworkModel.use_dofmap`; on a mirror reduction the solvers then evaluate
+        one element per mirror orbit (:mod:`gridshell.mechanics.orbits`)."""
+        super().use_dofmap(dofmap)
+        self._orbits = (
+            mirror_orbits(self.network, dofmap, self.n_dofs) if self.springs is None else None
+        )
+
+    def solver_evaluate(self, q: np.ndarray, want_hessian: bool = True):
+        """Energy (J), gradient (N) and Hessian blocks for the solvers' unknowns, with the
+        assembler of the blocks: on a mirror reduction and a state its mirrors keep, of one
+        element per orbit with its stiffness times the orbit size (the gradient is then right
+        on the unknowns only: its mirror images are left out); else :meth:`evaluate`."""
+        orbits = self._orbits
+        if orbits is None or not orbits.holds(q):
+            return (*self.evaluate(q, want_hessian), self.assembler)
+        x = self.positions(q)
+        net = self.network
+        edges, stencils = orbits.edges, orbits.stencils
+        e_s, g_s, h_s = stretch_batch(
+            x,
+            net.edges[edges],
+            net.rest_lengths[edges],
+            self.EA[edges] * orbits.edge_weights,
+            want_hessian,
+        )
+        e_b, g_b, h_b = bend_batch(
+            x,
+            net.stencils[stencils],
+            net.voronoi_lengths[stencils],
+            self.EI[stencils] * orbits.stencil_weights,
+            want_hessian,
+        )
+        grad = scatter_gradient(self.n_dofs, orbits.element_dofs, [g_s, g_b])
+        return e_s + e_b, grad, [h_s, h_b] if want_hessian else None, orbits.assembler
 
     def energies(self, q: np.ndarray) -> dict[str, float]:
         """Elastic energy split (J): stretch, bend, twist (zero in this model)."""

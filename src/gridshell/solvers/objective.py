@@ -55,7 +55,7 @@ class Potential:
 
     def __call__(self, r: np.ndarray, want_hessian: bool):
         q = self.full(r)
-        energy, grad, blocks = self.model.evaluate(q, want_hessian)
+        energy, grad, blocks, assembler = self.model.solver_evaluate(q, want_hessian)
         phi = energy
         if self.force is not None:
             phi = energy - self.force @ q
@@ -67,5 +67,5 @@ class Potential:
             c = self.inertia.damping
             phi += 0.5 / dt**2 * (m @ dq**2) + 0.5 * c / dt * (m @ step**2)
             grad = grad + m * dq / dt**2 + c * m * step / dt
-        hessian = self.model.assembler.system(blocks, self.diagonal) if want_hessian else None
+        hessian = assembler.system(blocks, self.diagonal) if want_hessian else None
         return phi, self.model.dofs.reduce(grad), hessian

@@ -41,6 +41,14 @@ class RodModel(Protocol):
         """Energy, full gradient and element Hessian blocks (None without ``want_hessian``)."""
         ...
 
+    def solver_evaluate(
+        self, q: np.ndarray, want_hessian: bool = True
+    ) -> tuple[float, np.ndarray, list[np.ndarray] | None, DofAssembler]:
+        """Energy, gradient and element Hessian blocks as the solvers need them on the
+        unknowns of ``dofs`` (the gradient need only be right after ``dofs.reduce``), and the
+        assembler of those blocks."""
+        ...
+
     def energies(self, q: np.ndarray) -> dict[str, float]:
         """Elastic energy split (J) by kind: stretch, bend, twist."""
         ...

@@ -172,11 +172,11 @@ def _tangent_guess(model: RodModel, q: np.ndarray, guess: np.ndarray) -> np.ndar
     """``guess`` (``q`` with the prescribed DOFs moved) with the unknowns moved by the linear
     response of the equilibrium ``q``: H_uu du = -H_up dp. Unchanged when H_uu at ``q`` is not
     positive definite (no linear response to follow)."""
-    _, _, blocks = model.evaluate(q, True)
-    factor, definite = factor_symmetric(model.assembler.system(blocks))
+    _, _, blocks, assembler = model.solver_evaluate(q, True)
+    factor, definite = factor_symmetric(assembler.system(blocks))
     if not definite:
         return guess
-    load = model.assembler.product(blocks, guess - q)
+    load = assembler.product(blocks, guess - q)
     return model.dofs.expand(model.dofs.restrict(q) - factor.solve(load), guess)
 
 
