@@ -218,14 +218,14 @@ class ChartProjector:
     caps with vertical tangents at the rim (f ~ √(1 − x²/a² − y²/b²)) become
     smooth in (ξ, η), and the centre is regular.  A point p near the surface
     (height above or below it at most ``_NEAR_CURVATURE`` over the largest
-    principal curvature seen on a dense surface sample) is seeded at the
-    surface point straight above or below it: its closest point lies within
-    twice that height, well inside one radius of curvature, where Newton
-    converges to it.  Other points are seeded from the nearest sample point
-    (KD-tree), which keeps the basin of the nearest part of the surface.  Seeds
-    are refined by damped Newton (Gauss-Newton where the Hessian is not
-    positive definite); iterates stay strictly inside the disk.  Lengths in m,
-    chart coordinates dimensionless.
+    principal curvature seen on a dense surface sample) is seeded near the
+    surface point straight above or below it (corrected along its tangent
+    plane): its closest point lies within twice that height, well inside one
+    radius of curvature, where Newton converges to it.  Other points are seeded
+    from the nearest sample point (KD-tree), which keeps the basin of the
+    nearest part of the surface.  Seeds are refined by damped Newton
+    (Gauss-Newton where the Hessian is not positive definite); iterates stay
+    strictly inside the disk.  Lengths in m, chart coordinates dimensionless.
     """
 
     def __init__(self, surface: HeightFormula, a: float, b: float, height):
@@ -238,6 +238,7 @@ class ChartProjector:
             sympy.diff(c, v, w) for v, w in ((xi, xi), (xi, eta), (eta, eta)) for c in position
         ]
         self._height, self._a, self._b = height, a, b
+        self._slope = surface.f_x, surface.f_y
         self._position = lambdify_stack(position, (xi, eta))
         self._jet = lambdify_stack(position + first + second, (xi, eta))
         g1, g2 = np.meshgrid(*(2 * [np.linspace(-1.0, 1.0, _SEED_GRID)]))
@@ -249,16 +250,26 @@ class ChartProjector:
         self._near = _NEAR_CURVATURE / curvature if curvature > 0 else np.inf  # m
 
     def _seed(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Chart seeds (ξ, η) of points p (N, 3): straight below or above p where p is near
-        the surface (see the class docstring), else the nearest sample point."""
-        u, v = p[:, 0] / self._a, p[:, 1] / self._b
+        """Chart seeds (ξ, η) of points p (N, 3): where p is near the surface (see the class
+        docstring), over p's projection onto the tangent plane of the surface point straight
+        below or above it (one Gauss-Newton step from that point, which saves Newton one);
+        else the nearest sample point."""
+        x, y = p[:, 0], p[:, 1]
+        lift = p[:, 2] - self._height(x, y)  # height of p above the surface, m
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            f_x, f_y = (np.broadcast_to(f(x, y), x.shape) for f in self._slope)
+            along = lift / (1.0 + f_x**2 + f_y**2)
+            dx, dy = along * f_x, along * f_y
+        steep = ~(np.isfinite(dx) & np.isfinite(dy))  # vertical tangents at a cap's rim
+        u = np.where(steep, x, x + dx) / self._a
+        v = np.where(steep, y, y + dy) / self._b
         rho = np.hypot(u, v)
         # the chart point over (x, y): σ (2 − σ) = ρ², kept off the rim fold
         sigma = np.minimum(1.0 - np.sqrt(np.maximum(1.0 - rho**2, 0.0)), 1.0 - _RIM_BAND)
         with np.errstate(invalid="ignore", divide="ignore"):
             scale = np.where(rho > 0, np.sqrt(sigma) / rho, 0.0)
         xi, eta = u * scale, v * scale
-        far = ~(np.abs(p[:, 2] - self._height(p[:, 0], p[:, 1])) <= self._near)
+        far = ~(np.abs(lift) <= self._near)
         if far.any():
             xi[far], eta[far] = self._seeds[self._tree.query(p[far])[1]].T
         return xi, eta
