@@ -155,16 +155,16 @@ def test_rim_of_a_circle_keeps_the_direction_of_tiny_offsets():
 def test_points_near_the_surface_seeded_straight_below_find_the_sampled_seeds_minimum(
     targets, name, monkeypatch
 ):
-    """Near points start from the surface point over them; from the nearest sample point (the
-    seed of far points) they reach the same closest point."""
+    """Near points (heights up to the bound) start from the surface point over them, moved
+    along its tangent plane; from the nearest sample point (the seed of far points) they reach
+    the same closest point."""
     t = targets[name]
     rng = np.random.default_rng(11)
     rho, ang = np.sqrt(rng.uniform(0, 0.98, 400)), rng.uniform(0, 2 * np.pi, 400)
     x, y = t.a * rho * np.cos(ang), t.b * rho * np.sin(ang)
-    p = np.column_stack([x, y, t.height(x, y) + rng.uniform(-0.02, 0.02, 400)])
     projector = t._chart_projector
-    near = np.abs(p[:, 2] - t.height(x, y)) <= projector._near
-    assert near.mean() > 0.9  # the bound lets most of them take the vertical seed
+    lift = projector._near * rng.uniform(-1.0, 1.0, 400)  # all near, up to the bound
+    p = np.column_stack([x, y, t.height(x, y) + lift])
     q, d = t.closest_points(p)
     monkeypatch.setattr(projector, "_near", -1.0)  # every point seeded from the sample
     q_sampled, d_sampled = t.closest_points(p)

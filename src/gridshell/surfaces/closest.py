@@ -18,8 +18,9 @@ from gridshell.surfaces.formula import HeightFormula, X, Y, lambdify_stack
 
 _SEED_GRID = 61  # seed sample for closest points: grid points per axis
 # A point whose height above or below the surface is at most this over the largest principal
-# curvature is seeded straight below or above it (a quarter of the smallest radius of curvature)
-_NEAR_CURVATURE = 0.25
+# curvature is seeded from the surface point straight below or above it (half the smallest
+# radius of curvature: its closest point is then within one radius of that point)
+_NEAR_CURVATURE = 0.5
 _NEWTON_STEPS = 50
 _LINE_SEARCH_HALVINGS = 30
 _BISECTIONS = 100
@@ -220,8 +221,8 @@ class ChartProjector:
     (height above or below it at most ``_NEAR_CURVATURE`` over the largest
     principal curvature seen on a dense surface sample) is seeded near the
     surface point straight above or below it (corrected along its tangent
-    plane): its closest point lies within twice that height, well inside one
-    radius of curvature, where Newton converges to it.  Other points are seeded
+    plane): its closest point lies within twice that height, one radius of
+    curvature, where Newton converges to it.  Other points are seeded
     from the nearest sample point (KD-tree), which keeps the basin of the
     nearest part of the surface.  Seeds are refined by damped Newton
     (Gauss-Newton where the Hessian is not positive definite); iterates stay
