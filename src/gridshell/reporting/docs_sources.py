@@ -16,6 +16,7 @@ from pathlib import Path
 
 STUDY = "snakemake -c2 (config/config.yaml)"
 TIMBER = "snakemake -c2 --configfile config/timber.yaml"
+SEEDS = "snakemake -c2 --configfile config/seeds.yaml"
 
 
 @dataclass(frozen=True)
@@ -260,6 +261,8 @@ def _cut_list_rods(path: Path) -> str:
 SOURCES = {
     "summary": Source("results/tables/summary.md", STUDY),
     "summary_runs": Source("results/tables/summary.csv", STUDY, _summary_runs),
+    "summary_seeds": Source("results/tables/summary.md", SEEDS),
+    "summary_seeds_runs": Source("results/tables/summary.csv", SEEDS, _summary_runs),
     "table2": Source("results/tables/table2.md", STUDY),
     "joint_methods": Source("results/studies/solvers/solvers.nc", STUDY, _solver_study),
     "accuracy_pareto": Source("results/studies/accuracy/accuracy_pareto.md", STUDY),
