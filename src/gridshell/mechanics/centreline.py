@@ -57,9 +57,20 @@ class CentrelineModel(NetworkModel):
         """As :meth:`NetworkModel.use_dofmap`; on a mirror reduction the solvers then evaluate
         one element per mirror orbit (:mod:`gridshell.mechanics.orbits`)."""
         super().use_dofmap(dofmap)
-        self._orbits = (
-            mirror_orbits(self.network, dofmap, self.n_dofs) if self.springs is None else None
-        )
+        orbits = mirror_orbits(self.network, dofmap, self.n_dofs) if self.springs is None else None
+        self._orbits = orbits
+        if orbits is not None:  # the representatives' data, gathered once
+            net, edges, stencils = self.network, orbits.edges, orbits.stencils
+            self._orbit_stretch = (
+                net.edges[edges],
+                net.rest_lengths[edges],
+                self.EA[edges] * orbits.edge_weights,
+            )
+            self._orbit_bend = (
+                net.stencils[stencils],
+                net.voronoi_lengths[stencils],
+                self.EI[stencils] * orbits.stencil_weights,
+            )
 
     def solver_evaluate(self, q: np.ndarray, want_hessian: bool = True):
         """Energy (J), gradient (N) and Hessian blocks for the solvers' unknowns, with the
@@ -70,22 +81,8 @@ class CentrelineModel(NetworkModel):
         if orbits is None or not orbits.holds(q):
             return (*self.evaluate(q, want_hessian), self.assembler)
         x = self.positions(q)
-        net = self.network
-        edges, stencils = orbits.edges, orbits.stencils
-        e_s, g_s, h_s = stretch_batch(
-            x,
-            net.edges[edges],
-            net.rest_lengths[edges],
-            self.EA[edges] * orbits.edge_weights,
-            want_hessian,
-        )
-        e_b, g_b, h_b = bend_batch(
-            x,
-            net.stencils[stencils],
-            net.voronoi_lengths[stencils],
-            self.EI[stencils] * orbits.stencil_weights,
-            want_hessian,
-        )
+        e_s, g_s, h_s = stretch_batch(x, *self._orbit_stretch, want_hessian)
+        e_b, g_b, h_b = bend_batch(x, *self._orbit_bend, want_hessian)
         grad = scatter_gradient(self.n_dofs, orbits.element_dofs, [g_s, g_b])
         return e_s + e_b, grad, [h_s, h_b] if want_hessian else None, orbits.assembler
 
