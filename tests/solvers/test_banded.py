@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 from scipy.sparse import csc_matrix
 
-import gridshell.solvers.linalg as linalg
 from gridshell.solvers.banded import SymmetricBand
 from gridshell.solvers.linalg import (
     factor_symmetric,
@@ -52,6 +51,11 @@ def test_band_stores_the_matrix(seed):
     np.testing.assert_array_equal(H.diagonal(), np.diag(dense))
     np.testing.assert_array_equal(shifted(H, 2.5).toarray(), dense + 2.5 * np.eye(40))
     np.testing.assert_array_equal(H.toarray(), dense)  # shifting left H alone
+    rhs = np.ones(40)  # the factor of a shift, in place, is the shifted band's
+    np.testing.assert_array_equal(
+        H.cholesky(2.5 + 6.0).solve(rhs), shifted(H, 2.5 + 6.0).cholesky().solve(rhs)
+    )
+    np.testing.assert_array_equal(H.toarray(), dense)
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -140,8 +144,10 @@ def test_a_small_shift_is_found_in_few_factorisations(monkeypatch):
     H = _band(dense, perm, 4)
     lowest = np.linalg.eigvalsh(dense)[0]
     calls = []
-    original = linalg.factor_symmetric
-    monkeypatch.setattr(linalg, "factor_symmetric", lambda M: calls.append(1) or original(M))
+    original = SymmetricBand.cholesky
+    monkeypatch.setattr(
+        SymmetricBand, "cholesky", lambda M, shift=0.0: calls.append(1) or original(M, shift)
+    )
     for k, expected_calls in ((1, 1), (2, 2), (3, 4), (5, 6)):
         calls.clear()
         mu = -lowest * 10.0 ** (1.5 - k)  # mu_k = 10^(k-1) mu is the first above -lowest

@@ -79,9 +79,16 @@ class SymmetricBand:
         data = self.band[low - high, high]
         return csc_matrix((data, indices, indptr), shape=(n, n))
 
-    def cholesky(self) -> BandCholesky | None:
-        """Cholesky factor, or None when H is not positive definite (or not finite)."""
-        factor, info = dpbtrf(self.band, lower=1)
+    def cholesky(self, shift: float = 0.0) -> BandCholesky | None:
+        """Cholesky factor of H + ``shift`` I, or None when that is not positive definite (or
+        not finite). A shift factorises a shifted copy in place: one copy of the band, not
+        the two of ``shifted(shift).cholesky()``, the same factor."""
+        if shift:
+            band = self.band.copy(order="F")
+            band[0] += shift
+            factor, info = dpbtrf(band, lower=1, overwrite_ab=1)
+        else:
+            factor, info = dpbtrf(self.band, lower=1)
         if info != 0 or not np.all(np.isfinite(factor[0])):
             return None
         return BandCholesky(factor, self.perm)

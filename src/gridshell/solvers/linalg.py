@@ -126,6 +126,8 @@ def first_definite_shift(H, mu: float, growth: float, max_tries: int):
         shifts.append(shifts[-1] * growth)
 
     def definite_factor(k):
+        if isinstance(H, SymmetricBand):
+            return H.cholesky(shifts[k - 1])
         factor, definite = factor_symmetric(shifted(H, shifts[k - 1]))
         return factor if definite else None
 
