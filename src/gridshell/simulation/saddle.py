@@ -50,7 +50,13 @@ def reduce_by_symmetry(
 
 
 def leave_unstable(
-    model, outcome, stability, settings: SimulationSettings, newton: NewtonSettings, group
+    model,
+    outcome,
+    stability,
+    settings: SimulationSettings,
+    newton: NewtonSettings,
+    group,
+    hessian=None,
 ):
     """From an unstable equilibrium (a saddle, e.g. a symmetric state that prefers to break
     symmetry), kick 1 mm along its most unstable mode (the eigenvector of the smallest
@@ -68,6 +74,9 @@ def leave_unstable(
     another stable state than the solve without the reduction, and its state is not mapped to a
     canonical image (its reference frames would have to be mirrored too).
 
+    ``hessian``: the free-DOF system (:meth:`free_system`) at ``outcome.q`` when the caller
+    has it (the one its certificate factorised), so it is not assembled again.
+
     Returns (outcome, stability, note for the result)."""
     if model.n_dofs != model.n_position_dofs:
         group = None
@@ -75,7 +84,7 @@ def leave_unstable(
     current = outcome
     for _ in range(len(subgroups(group))):
         model.use_dofmap(DofMap.identity(model.free))
-        hessian = model.free_system(current.q)
+        hessian = model.free_system(current.q) if hessian is None else hessian
         mode = lowest_mode(hessian)
         if mode is None:
             break
@@ -90,7 +99,8 @@ def leave_unstable(
             break
         left.iterations += current.iterations
         current = left
-        left_stability = certify(model.free_system(left.q), settings.smallest_eigenvalue)
+        hessian = model.free_system(left.q)  # certified here, and the next saddle's if unstable
+        left_stability = certify(hessian, settings.smallest_eigenvalue)
         if left_stability.stable:
             n = 3 * model.network.n_nodes
             left.q[:n] = canonical_image(

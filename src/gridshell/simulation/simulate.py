@@ -235,14 +235,13 @@ def simulate_network(
         solver_settings = static_settings if settings.solver == "static" else settings.dynamic
         outcome = solver(model, q0, bias, solver_settings, newton, settings.snapshots)
     q = outcome.q
+    hessian = _system_hessian(model, joints, q) if outcome.converged else None
     stability = (
-        certify(_system_hessian(model, joints, q), settings.smallest_eigenvalue)
-        if outcome.converged
-        else NOT_AN_EQUILIBRIUM
+        certify(hessian, settings.smallest_eigenvalue) if outcome.converged else NOT_AN_EQUILIBRIUM
     )
     if settings.solver == "static" and outcome.converged and not stability.stable:
-        outcome, stability, note = leave_unstable(
-            model, outcome, stability, settings, newton, group
+        outcome, stability, note = leave_unstable(  # static: no explicit springs in hessian
+            model, outcome, stability, settings, newton, group, hessian
         )
         reduction += note
         if "left it" in note:
