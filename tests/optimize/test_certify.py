@@ -94,3 +94,22 @@ def test_run_records_the_certification(tmp_path):
     assert int(history.certify_nodes_per_cell) == 8
     assert history.certify_fitness.size == c.n_simulations
     np.testing.assert_array_equal(history.final_genes.values, c.genes)
+
+
+def test_a_search_without_a_feasible_design_is_certified_from_its_nearest_designs():
+    """From the area-based initial chromosome, 8 evaluations at 2 edges per cell find only
+    looping designs; the certification starts from those nearest to validity."""
+    outcome = run_design(
+        TABLE2.target,
+        5,
+        "cmaes",
+        seed=0,
+        fitness_settings=SEARCH,
+        cmaes_settings=CMAESSettings(population_size=4, sigma0=0.02, max_evaluations=8),
+        certify=True,
+        certify_settings=CertifySettings(simulation=REFERENCE, candidates=2, max_iterations=2),
+    )
+    assert not np.isfinite(outcome.optimizer_fitness)
+    c = outcome.certification
+    assert c is not None and c.n_candidates == 2 and c.n_simulations >= 2
+    assert outcome.fitness == c.fitness and outcome.reason == c.reason

@@ -7,7 +7,8 @@ the tables quote. Certification therefore judges and polishes at the reference r
 (``CertifySettings.simulation``, by default a nested solve: the search resolution's
 continuation, finished at the reference resolution, :mod:`gridshell.simulation.nested`):
 
-1. **Candidates.** The ``candidates`` best distinct feasible designs of the search are
+1. **Candidates.** The ``candidates`` best distinct designs of the search (by the values it
+   passes: eq. (22) of its feasible designs, or graded values when it found none) are
    evaluated at the reference resolution with every check of the search (Fig. 8: GC1-GC7,
    reachability, converged, stable, strain limit).
 2. **Local phase.** SLSQP (scipy) from the best valid candidate (or, when none is valid, the

@@ -161,14 +161,20 @@ def _final_design(session: _Session, lower, upper, refine_settings: RefineSettin
 
 def _certified(session: _Session, genes, lower, upper, settings: CertifySettings | None):
     """The certification of the search (its history and, first, ``genes``) at the reference
-    resolution, or None when not asked for or nothing feasible was found."""
-    if settings is None or not np.isfinite(session.history.best()[0]):
+    resolution, or None when not asked for. When the search found no feasible design, its
+    designs nearest to validity (lowest graded values, :mod:`gridshell.optimize.evaluation`) are
+    the candidates: a design that fails on a small rod loop or strain excess at the search
+    resolution can be valid at the reference, or be made so by the SLSQP phase."""
+    if settings is None:
         return None
     records = session.history.records
     evaluated = np.concatenate([genes[None, :], *(r.genes for r in records)])
-    fitness, _, _ = session.evaluator.evaluate(genes[None, :])  # cached: no simulation
-    values = np.concatenate([fitness, *(r.fitness for r in records)])
     ev = session.evaluator
+    if np.isfinite(session.history.best()[0]):
+        fitness, _, _ = ev.evaluate(genes[None, :])  # cached: no simulation
+        values = np.concatenate([fitness, *(r.fitness for r in records)])
+    else:
+        values = ev.graded_fitness(evaluated)  # cached: no simulation
     return certify(ev.target, ev.n, evaluated, values, ev.settings, lower, upper, settings)
 
 
