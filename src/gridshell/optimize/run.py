@@ -161,10 +161,9 @@ def _final_design(session: _Session, lower, upper, refine_settings: RefineSettin
 
 def _certified(session: _Session, genes, lower, upper, settings: CertifySettings | None):
     """The certification of the search (its history and, first, ``genes``) at the reference
-    resolution, or None when not asked for. When the search found no feasible design, its
-    designs nearest to validity (lowest graded values, :mod:`gridshell.optimize.evaluation`) are
-    the candidates: a design that fails on a small rod loop or strain excess at the search
-    resolution can be valid at the reference, or be made so by the SLSQP phase."""
+    resolution, or None when not asked for. A search without a feasible design offers its
+    designs nearest to validity (lowest graded values): one failing on a small rod loop or
+    strain excess can be valid at the reference, or be made so by the SLSQP phase."""
     if settings is None:
         return None
     records = session.history.records
