@@ -12,15 +12,22 @@ and the 26-rod Gaussian initial design at 4-32 edges per cell, plain and nested,
 and CPU time per solve, Newton iterations, Hessian factorisations and assemblies, the share of
 the time spent assembling and factorising, and the max node distance and fitness error against
 a 48-edges-per-cell reference; the fitted cost exponents at 32 edges per cell over the Gaussian
-initial designs with 10-26 rods; with ``--sweep``, converged / stable for every area-based
-initial design of the paper targets at 2-32 edges per cell, plain and nested.
+initial designs with 10-26 rods.
 
     python benchmarks/forward.py [--repeats 7] [--dynamic-repeats 3] [--resolution-repeats 5]
-                                 [--sweep] [--out results/benchmarks]
+                                 [--out results/benchmarks]
 
 writes forward.csv, forward.md and forward_summary.md (the speed ratio), forward_resolution.*,
-forward_reference.*, forward_scaling.*, forward_exponents.* and (--sweep) forward_sweep.* into
---out.
+forward_reference.*, forward_scaling.* and forward_exponents.* into --out.
+
+    python benchmarks/forward.py --sweep [--designs DIR ...] [--out results/benchmarks]
+
+runs only the convergence sweep (:mod:`forward_sweep`): every area-based initial design of the
+paper targets with 10-26 rods and every simulation dataset in each DIR (a study's
+results/reference), at 2-32 edges per cell on the reference path (nested from 4) and plain;
+writes forward_sweep.csv (every solve), forward_sweep.md (per design), forward_sweep_failures.md
+(every solve not stable on the branch at 4 edges per cell, with its reason) and
+forward_sweep_distances.md (the distances to that branch, both sides of the bound).
 """
 
 import os
@@ -32,9 +39,10 @@ import argparse
 import time
 from pathlib import Path
 
+import forward_sweep
 import numpy as np
 import pandas as pd
-from forward_resolution import resolution_table, scaling_tables, sweep_table, warm_up
+from forward_resolution import resolution_table, scaling_tables, warm_up
 
 from gridshell.design.design import paper_design
 from gridshell.mechanics.centreline import CentrelineModel
@@ -121,15 +129,39 @@ def write(out: Path, name: str, table: pd.DataFrame) -> None:
     print(f"\n{name}:\n{markdown}", flush=True)
 
 
+def sweep(out: Path, directories: list[Path]) -> None:
+    """The convergence sweep's tables into ``out``."""
+    designs = forward_sweep.initial_designs()
+    for directory in directories:
+        designs += forward_sweep.study_designs(directory)
+    long = forward_sweep.sweep(designs)
+    long.to_csv(out / "forward_sweep.csv", index=False)
+    write(out, "forward_sweep", forward_sweep.wide_table(long))
+    write(out, "forward_sweep_failures", forward_sweep.failure_table(long))
+    write(out, "forward_sweep_distances", forward_sweep.distance_table(long))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--dynamic-repeats", type=int, default=3)
     parser.add_argument("--out", type=Path, default=Path("results/benchmarks"))
     parser.add_argument("--resolution-repeats", type=int, default=5)
-    parser.add_argument("--sweep", action="store_true", help="also run the convergence sweep")
+    parser.add_argument("--sweep", action="store_true", help="run only the convergence sweep")
+    parser.add_argument(
+        "--designs",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="with --sweep: also every simulation dataset (*.nc) in DIR, e.g. results/reference",
+    )
     args = parser.parse_args(argv)
+    if args.designs and not args.sweep:
+        parser.error("--designs needs --sweep")
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.sweep:
+        return sweep(args.out, args.designs)
     warm_up()
     per_resolution, references = resolution_table(args.resolution_repeats)
     write(args.out, "forward_resolution", per_resolution)
@@ -137,11 +169,6 @@ def main(argv=None):
     points, exponents = scaling_tables(args.resolution_repeats)
     write(args.out, "forward_scaling", points)
     write(args.out, "forward_exponents", exponents)
-    if args.sweep:
-        long, wide = sweep_table()
-        long.to_csv(args.out / "forward_sweep.csv", index=False)
-        (args.out / "forward_sweep.md").write_text(wide.to_markdown(index=False) + "\n")
-        print(wide.to_markdown(index=False))
     table = run(args.repeats, args.dynamic_repeats)
     write(args.out, "forward", table)
     static = table[(table.solver == "static") & (table.model == "centreline")]

@@ -30,14 +30,8 @@ PAPER = ("hemisphere", "paraboloid", "gaussian", "semi-ellipsoid")
 RESOLUTIONS = (4, 8, 16, 32)
 REFERENCE = 48
 SCALING_N = (5, 7, 9, 11, 13)
-SWEEP_RESOLUTIONS = (2, 4, 8, 16, 32)
 #: Nested solves per fine resolution: coarse edges per cell.
 NESTED = {4: (2,), 8: (4,), 16: (4,), 32: (4, 2)}
-#: Nested variants of the convergence sweep (coarse edges per cell -> fine resolutions).
-SWEEP_NESTED = {2: (4, 8, 16, 32), 4: (8, 16, 32)}
-#: A nested state farther than this from the plain one at the same resolution (m) is counted
-#: as another branch in the sweep.
-BRANCH_TOL = 0.01
 
 
 class Instrumented:
@@ -253,60 +247,3 @@ def scaling_tables(repeats: int) -> tuple[pd.DataFrame, pd.DataFrame]:
             )
         )
     return points, pd.DataFrame(exponents)
-
-
-def status(result) -> str:
-    if not result.converged:
-        return "failed"
-    return "ok" if result.stability.stable else "unstable"
-
-
-def sweep_table() -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Converged? stable? for every area-based initial design of the paper targets: plain at
-    each sweep resolution and nested from 2 and from 4 (the coarse solve is the plain one at
-    that resolution). Long table (CSV) and a wide one (Markdown): ``ok`` converged and stable,
-    ``unstable``, ``failed``; a nested ``ok*`` ended on another state than the plain solve at
-    the same resolution (farther than BRANCH_TOL)."""
-    rows = []
-    for name in PAPER:
-        target = gs.paper_target(name)
-        for n in SCALING_N:
-            design = gs.Design(target, n, gs.initial_genes(target, n))
-            plain = {}
-            for k in SWEEP_RESOLUTIONS:
-                plain[k] = gs.simulate(design, gs.SimulationSettings(nodes_per_cell=k))
-                rows.append(dict(target=name, rods=2 * n, edges_per_cell=k, solve="plain"))
-                rows[-1].update(status=status(plain[k]), to_plain_mm=0.0)
-            for coarse, fine in SWEEP_NESTED.items():
-                for k in fine:
-                    settings = gs.SimulationSettings(nodes_per_cell=k, coarse_nodes_per_cell=coarse)
-                    result = gs.simulate(design, settings, coarse=plain[coarse])
-                    distance = np.nan
-                    if result.converged and plain[k].converged:
-                        distance = node_distances(
-                            result.network, result.positions, plain[k].network, plain[k].positions
-                        ).max()
-                    rows.append(
-                        dict(target=name, rods=2 * n, edges_per_cell=k, solve=solve_name(coarse))
-                    )
-                    rows[-1].update(status=status(result), to_plain_mm=1e3 * distance)
-            print(f"sweep: {name} {2 * n} rods done", flush=True)
-    long = pd.DataFrame(rows)
-    other = (long.to_plain_mm > 1e3 * BRANCH_TOL) & (long.status == "ok")
-    cell = long.status.where(~other, "ok*")
-    wide = (
-        long.assign(
-            column=long.solve.str.replace("nested from ", "from ")
-            + " @ "
-            + long.edges_per_cell.astype(str),
-            cell=cell,
-        )
-        .pivot(index=["target", "rods"], columns="column", values="cell")
-        .reset_index()
-    )
-    order = [f"plain @ {k}" for k in SWEEP_RESOLUTIONS] + [
-        f"from {c} @ {k}" for c, fine in SWEEP_NESTED.items() for k in fine
-    ]
-    wide = wide[["target", "rods", *order]]
-    wide["target"] = pd.Categorical(wide.target, PAPER)
-    return long, wide.sort_values(["target", "rods"]).astype({"target": str})

@@ -305,9 +305,13 @@ SOURCES = {
             "forward_exponents",
         )
     },
-    "forward_sweep": Source(
-        "results/benchmarks/forward_sweep.md", "python benchmarks/forward.py --sweep"
-    ),
+    **{
+        name: Source(
+            f"results/benchmarks/{name}.md",
+            "python benchmarks/forward.py --sweep --designs results/reference",
+        )
+        for name in ("forward_sweep", "forward_sweep_failures", "forward_sweep_distances")
+    },
     "full_symmetry": Source(
         "results/benchmarks/full_symmetry.md", "python benchmarks/full_symmetry.py"
     ),
