@@ -294,3 +294,26 @@ def test_a_search_can_start_from_the_papers_design(tmp_path):
     assert json.loads(read_history(out.history_path)[0])["start"] == "paper"
     with pytest.raises(ValueError, match=r"start 'paper'.*14 rods"):
         run_design(TARGET, 7, "cmaes", cmaes_settings=cma, fitness_settings=FITNESS, start="paper")
+
+
+def test_a_search_can_start_from_a_given_chromosome(tmp_path):
+    """start=<genes>: CMA-ES samples around that chromosome, the history records it, and a
+    chromosome of the wrong length is refused with the gene names."""
+    cma = CMAESSettings(population_size=4, sigma0=1e-6, max_evaluations=4)
+    genes = TABLE2.genes + np.array([0.01, -0.005, 0.005, 0.0, 0.005, -0.005])
+    out = run_design(
+        TARGET,
+        5,
+        "cmaes",
+        out=tmp_path / "given.nc",
+        cmaes_settings=cma,
+        fitness_settings=FITNESS,
+        start=genes,
+    )
+    first = read_dataset(out.history_path).genes.values[0]
+    np.testing.assert_allclose(first, np.tile(genes, (4, 1)), atol=1e-4)
+    np.testing.assert_allclose(json.loads(read_history(out.history_path)[0])["start"], genes)
+    with pytest.raises(ValueError, match=r"6 finite genes \(R_x1, R_x2, .*got \[0.5, 0.5\]"):
+        run_design(
+            TARGET, 5, "cmaes", cmaes_settings=cma, fitness_settings=FITNESS, start=[0.5, 0.5]
+        )

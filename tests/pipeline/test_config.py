@@ -114,8 +114,70 @@ def test_the_timber_config_designs_with_the_timber_lath_under_its_utilisation_li
     config = yaml.safe_load((ROOT / "config" / "timber.yaml").read_text())
     validate(config, str(SCHEMA_FILE))
     pipeline.check_config(config)
-    assert set(pipeline.selected_targets(config)) == {"hemisphere-lath", "gaussian-lath"}
-    for name in pipeline.selected_targets(config):
+    assert set(pipeline.selected_targets(config)) == {
+        "gaussian",
+        "hemisphere-lath",
+        "gaussian-lath",
+    }
+    for name in ("hemisphere-lath", "gaussian-lath"):
         fitness = pipeline.fitness_settings(pipeline.search(config, name, 10))
         assert fitness.simulation.section == PRESETS["timber-lath"].section
         assert fitness.utilisation_limit == 1.0
+
+
+def test_a_lath_search_starts_from_the_round_rods_design_of_the_same_surface():
+    config = yaml.safe_load((ROOT / "config" / "timber.yaml").read_text())
+    run = pipeline.Run("gaussian-lath", 10, "cmaes", 0)
+    assert pipeline.start_design(config, run) == pipeline.Run("gaussian", 10, "cmaes", 0)
+    assert pipeline.start_design(config, pipeline.Run("hemisphere-lath", 10, "cmaes", 0)) is None
+
+
+def _starting_from(name: str, **changes) -> dict:
+    config = {
+        "targets": {
+            "g": {"surface": {"kind": "gaussian"}, "rods": [10]},
+            "g2": {
+                "surface": {"kind": "gaussian"},
+                "rods": [10],
+                "search": {"start": {"design_of": name}},
+            },
+            "e": {"surface": {"kind": "semi-ellipsoid"}, "rods": [10]},
+        },
+        "search": {},
+    }
+    for target, spec in changes.items():
+        config["targets"][target] |= spec
+    validate(config, str(SCHEMA_FILE))
+    return config
+
+
+@pytest.mark.parametrize(
+    "name, changes, message",
+    [
+        ("h", {}, r"'h' must be another target of the study \(run: g, g2, e\)"),
+        ("g2", {}, "'g2' must be another target"),
+        (
+            "g",
+            {"g": {"rods": [14]}},
+            r"target 'g' must be designed with 10 rods .* it has rods \[14\]",
+        ),
+        (
+            "g",
+            {"g": {"optimizers": ["ga"]}},
+            r"target 'g' must .* optimizers \['cmaes'\]; it has rods \[10\] and optimizers \['ga'\]",
+        ),
+        ("e", {}, "'e' has other genes than 'g2'"),
+        (
+            "g",
+            {"g": {"search": {"start": {"design_of": "g2"}}}},
+            "'g2' starts from a design itself",
+        ),
+    ],
+)
+def test_a_start_from_another_design_is_checked_before_any_job(name, changes, message):
+    config = _starting_from(name, **changes)
+    with pytest.raises(
+        pipeline.ConfigError,
+        match=r"config key targets\.g2?\.search \(10 rods\)\.start\.design_of: .*" + message,
+    ):
+        pipeline.check_config(config)

@@ -16,6 +16,7 @@ import typing
 from pathlib import Path
 
 import jsonschema
+import numpy as np
 import pytest
 import yaml
 from snakemake.utils import validate
@@ -150,6 +151,10 @@ IDS = [s.key for s in SECTIONS]
 
 #: ``search`` keys that are arguments of run_design rather than settings fields.
 RUN_ARGUMENTS = {"refine": "refine", "certify": "certify", "threads": "workers", "start": "start"}
+#: Run arguments whose config value the pipeline turns into another type, and how.
+RUN_ARGUMENT_CONVERSIONS = {
+    "start": ({"object"}, {"array"}, "{design_of: NAME} is read as that design's chromosome"),
+}
 RUN_STUDY_DEFAULTS = {
     "certify": "the study certifies every design at the reference resolution; run_design only "
     "when asked",
@@ -163,6 +168,7 @@ JSON_TYPES = {
     type(None): "null",
     tuple: "array",
     list: "array",
+    np.ndarray: "array",
 }
 
 
@@ -189,6 +195,8 @@ def json_types(annotation) -> set[str]:
 def schema_types(prop: dict) -> set[str]:
     if "$ref" in prop:  # "#/definitions/<name>"
         prop = SCHEMA["definitions"][prop["$ref"].rsplit("/", 1)[1]]
+    if "oneOf" in prop:
+        return set().union(*(schema_types(p) for p in prop["oneOf"]))
     kind = prop["type"]
     return {kind} if isinstance(kind, str) else set(kind)
 
@@ -273,7 +281,9 @@ def test_search_keys_are_the_sections_and_the_design_run_arguments():
     parameters = inspect.signature(run_design).parameters
     for key, argument in RUN_ARGUMENTS.items():
         prop, library = SEARCH[key], parameters[argument].default
-        assert schema_types(prop) == json_types(hint(run_design, argument)), key
+        config_only, library_only, _ = RUN_ARGUMENT_CONVERSIONS.get(key, (set(), set(), ""))
+        library_types = json_types(hint(run_design, argument))
+        assert schema_types(prop) - config_only == library_types - library_only, key
         if key in RUN_STUDY_DEFAULTS:
             assert prop["default"] != library, f"search.{key} is listed as differing but agrees"
         else:

@@ -60,6 +60,12 @@ def table2_params(wildcards):
     )
 
 
+def start_design(wildcards):
+    """The final design a run starts from (search.start.design_of), if it starts from one."""
+    other = pipeline.start_design(config, find_run(wildcards))
+    return {} if other is None else {"start": f"{RESULTS}/design/{other.stem}_best.nc"}
+
+
 def search_threads(wildcards):
     return pipeline.search(config, wildcards.target, int(wildcards.rods))["threads"]
 

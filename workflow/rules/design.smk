@@ -1,5 +1,7 @@
 rule inverse_design:
     """Inverse design (GA or CMA-ES, optional refinement); resumes an interrupted run."""
+    input:
+        unpack(start_design),
     output:
         history=f"{RESULTS}/design/{{target}}_{{rods}}_{{optimizer}}_s{{seed}}.nc",
         best=f"{RESULTS}/design/{{target}}_{{rods}}_{{optimizer}}_s{{seed}}_best.nc",

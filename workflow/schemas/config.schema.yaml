@@ -67,6 +67,19 @@ definitions:
       bending_strength: {type: number, exclusiveMinimum: 0, description: "design bending strength f_m"}
       axial_strength: {type: number, exclusiveMinimum: 0, description: "design axial strength f_a (default f_m)"}
       shear_strength: {type: number, exclusiveMinimum: 0, description: "design shear strength f_v"}
+  start:
+    description: >
+      Where the search starts: the area-based initial guess (eqs. 19-20), the paper's Table 2
+      design (its four targets with their parameters, 10 rods), e.g. to design other rods from
+      the paper's optimum, or {design_of: NAME}: the final design of another target of the
+      study with the same rods, optimizer and seed, e.g. a design for another rod or material.
+    oneOf:
+      - {type: string, enum: [initial, paper]}
+      - type: object
+        additionalProperties: false
+        required: [design_of]
+        properties:
+          design_of: {type: string}
   search_override:
     description: >
       Per-target changes to the search settings: any subset of the keys of `search`, merged
@@ -77,7 +90,7 @@ definitions:
     properties:
       refine: {type: boolean}
       certify: {type: boolean}
-      start: {type: string, enum: [initial, paper]}
+      start: {$ref: "#/definitions/start"}
       threads: {type: integer, minimum: 1}
       fitness:
         type: object
@@ -171,9 +184,7 @@ properties:
         type: boolean
         default: true
       start:
-        description: "Where the search starts: the area-based initial guess (eqs. 19-20) or the paper's Table 2 design (its four targets with their parameters, 10 rods), e.g. to design other rods from the paper's optimum."
-        type: string
-        enum: [initial, paper]
+        $ref: "#/definitions/start"
         default: initial
       threads:
         description: Cores (simulation worker processes) per inverse-design job.

@@ -16,5 +16,6 @@ if __name__ == "__main__":
             snakemake.params.partial_dir,
             workers=snakemake.threads,
             progress=lambda report: log.info(progress_line(report)),
+            start_file=snakemake.input.get("start"),
         )
         log.info("\n".join(design_summary(outcome)))

@@ -193,7 +193,7 @@ def run_design(
     refine_settings: RefineSettings | None = None,
     certify: bool = False,
     certify_settings: CertifySettings | None = None,
-    start: StartPoint = "initial",
+    start: StartPoint | np.ndarray = "initial",
 ) -> DesignOutcome:
     """Inverse design of ``target`` with ``n`` rods per direction (see the module docstring).
 
@@ -231,11 +231,10 @@ def run_design(
         :class:`CertifySettings`); the outcome's fitness and verdict are then those at the
         reference, and the design's dataset is simulated there. Like the refinement, not part
         of the configuration a resumed run must match.
-    start : {"initial", "paper"}
-        Where the search starts: the area-based initial guess (eqs. 19-20), or the paper's
-        Table 2 design (its four targets with their parameters and 10 rods only), e.g. to
-        design other rods than the paper's from the paper's optimum. Part of the configuration
-        a resumed run must match (when not "initial").
+    start : {"initial", "paper"} or array
+        Where the search starts: the area-based initial guess (eqs. 19-20), the paper's Table 2
+        design (its four targets, 10 rods), or a chromosome, e.g. another rod's design. Part of
+        the configuration a resumed run must match (when not "initial").
 
     Returns
     -------
@@ -252,7 +251,8 @@ def run_design(
     lower, upper = gene_bounds(names, fitness_settings.constraints)
     begin = start_genes(target, n, fitness_settings.final_angle_reading, start)
     config = run_config(target, n, optimizer, seed, settings, fitness_settings)
-    config = to_json(config if start == "initial" else config | {"start": start})
+    begun = start if isinstance(start, str) else begin.tolist()
+    config = to_json(config if begun == "initial" else config | {"start": begun})
     attrs = {
         "target_name": target.name,
         "target_kind": target.kind,

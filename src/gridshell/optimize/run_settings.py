@@ -12,7 +12,7 @@ import numpy as np
 
 from gridshell.design.constraints import ConstraintSettings
 from gridshell.design.design import paper_design
-from gridshell.design.genes import half_count
+from gridshell.design.genes import gene_names, half_count
 from gridshell.design.initial_guess import initial_genes
 from gridshell.optimize.cmaes import CMAES, CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
@@ -118,9 +118,19 @@ def optimizer_settings(optimizer: OptimizerName, n: int, ga_settings, cmaes_sett
     return replace(settings, sigma0=rod_scaled_sigma0(settings.sigma0, n))
 
 
-def start_genes(target: Target, n: int, reading, start: StartPoint) -> np.ndarray:
-    """The chromosome a search starts from: the area-based initial guess (eqs. 19-20) or the
-    paper's Table 2 design; ValueError for a target or rod count the paper has no design for."""
+def start_genes(target: Target, n: int, reading, start: StartPoint | np.ndarray) -> np.ndarray:
+    """The chromosome a search starts from: the area-based initial guess (eqs. 19-20), the
+    paper's Table 2 design, or a given chromosome (e.g. another run's design); ValueError for
+    a target or rod count the paper has no design for, or a chromosome of the wrong length."""
+    if not isinstance(start, str):
+        genes = np.asarray(start, dtype=float)
+        count = len(gene_names(n, target.symmetric))
+        if genes.shape != (count,) or not np.all(np.isfinite(genes)):
+            raise ValueError(
+                f"start: a chromosome of {target.name!r} with {2 * n} rods has {count} finite "
+                f"genes ({', '.join(gene_names(n, target.symmetric))}), got {genes.tolist()}"
+            )
+        return genes
     if start == "initial":
         return initial_genes(target, n, reading)
     if start != "paper":

@@ -18,6 +18,7 @@ from gridshell.pipeline.config import (
     runs,
     search,
     selected_targets,
+    start_design,
     table2_targets,
     target,
 )
@@ -51,6 +52,7 @@ __all__ = [
     "runs",
     "search",
     "selected_targets",
+    "start_design",
     "table2_dataset",
     "table2_targets",
     "target",

@@ -187,6 +187,44 @@ def _check_rod_carries_target(key: str, fitness: FitnessSettings, t: Target) -> 
         )
 
 
+def start_design(config: Mapping, run: Run) -> Run | None:
+    """The run whose final design ``run`` starts from (``search.start: {design_of: NAME}``:
+    target NAME with the same rods, optimizer and seed), or None."""
+    start = search(config, run.target, run.rods)["start"]
+    if not isinstance(start, Mapping):
+        return None
+    return Run(start["design_of"], run.rods, run.optimizer, run.seed)
+
+
+def _check_start_design(key: str, config: Mapping, run: Run) -> None:
+    """ConfigError unless the target a run starts from is run with the same rods and every
+    optimizer of the run, has genes of the same kind, and starts from no design itself."""
+    other = search(config, run.target, run.rods)["start"]["design_of"]
+    if other == run.target or other not in selected_targets(config):
+        raise ConfigError(
+            f"config key {key}: {other!r} must be another target of the study "
+            f"(run: {', '.join(selected_targets(config))})"
+        )
+    spec = config["targets"][other]
+    missing = sorted(set(optimizers(config, run.target)) - set(optimizers(config, other)))
+    if run.rods not in spec["rods"] or missing:
+        raise ConfigError(
+            f"config key {key}: target {other!r} must be designed with {run.rods} rods and "
+            f"optimizers {optimizers(config, run.target)}; it has rods {spec['rods']} and "
+            f"optimizers {optimizers(config, other)}"
+        )
+    if target(config, other).symmetric != target(config, run.target).symmetric:
+        raise ConfigError(
+            f"config key {key}: target {other!r} has other genes than {run.target!r} (one "
+            f"circular boundary, the other elliptic), so its design cannot start the search"
+        )
+    if isinstance(search(config, other, run.rods)["start"], Mapping):
+        raise ConfigError(
+            f"config key {key}: target {other!r} starts from a design itself; start from "
+            f"a target that starts from 'initial' or 'paper'"
+        )
+
+
 def check_config(config: Mapping) -> None:
     """Build every target and settings object of ``config``; ConfigError naming the key."""
     if not config["targets"]:
@@ -227,14 +265,17 @@ def check_config(config: Mapping) -> None:
             where = f"{where} ({rods} rods)"
             fitness = _checked(f"{where}.fitness", fitness_settings, s)
             _check_rod_carries_target(f"{where}.fitness.rod", fitness, target(config, name))
-            _checked(
-                f"{where}.start",
-                start_genes,
-                target(config, name),
-                rods_per_direction(rods),
-                fitness.final_angle_reading,
-                s["start"],
-            )
+            if isinstance(s["start"], Mapping):
+                _check_start_design(f"{where}.start.design_of", config, Run(name, rods, "", 0))
+            else:
+                _checked(
+                    f"{where}.start",
+                    start_genes,
+                    target(config, name),
+                    rods_per_direction(rods),
+                    fitness.final_angle_reading,
+                    s["start"],
+                )
             _checked(f"{where}.ga", ga_settings, s)
             _checked(f"{where}.cmaes", cmaes_settings, s)
             _checked(f"{where}.refinement", refine_settings, s)

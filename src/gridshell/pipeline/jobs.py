@@ -43,11 +43,25 @@ def partial_history(folder, run: Run, params: str) -> Path:
 
 
 def design_job(
-    config: Mapping, run: Run, history_out, partial_dir, workers: int, progress=None
+    config: Mapping,
+    run: Run,
+    history_out,
+    partial_dir,
+    workers: int,
+    progress=None,
+    start_file=None,
 ) -> DesignOutcome:
     """Inverse design of ``run``: resumes its partial history if one exists, then moves the
-    history and the final design's dataset to ``history_out`` and its ``best_path``."""
+    history and the final design's dataset to ``history_out`` and its ``best_path``.
+    ``start_file``: the final design's dataset of the run it starts from
+    (:func:`~gridshell.pipeline.config.start_design`), when it starts from one."""
     s = search(config, run.target, run.rods)
+    start = s["start"]
+    if isinstance(start, Mapping):
+        if start_file is None:
+            raise ValueError(f"{run.stem} starts from the design of {start['design_of']!r}")
+        with xr.open_dataset(start_file) as ds:
+            start = ds["genes"].values.copy()
     work = partial_history(partial_dir, run, run_params(config, run))
     work.parent.mkdir(parents=True, exist_ok=True)
     outcome = run_design(
@@ -65,7 +79,7 @@ def design_job(
         refine_settings=refine_settings(s),
         certify=s["certify"],
         certify_settings=certify_settings(config, s),
-        start=s["start"],
+        start=start,
     )
     os.replace(best_path(work), best_path(history_out))
     os.replace(work, history_out)
