@@ -7,13 +7,18 @@ pipeline's reference re-simulation (config ``reference.coarse_nodes_per_cell: 4`
 and 4 edges per cell, nested from the plain solve at 4 above. The plain solves at 8-32 are kept
 for comparison.
 
-A state is on the *same branch* as the solve at 4 edges per cell when the coarser of the two
-states, prolongated onto the finer network (:func:`gridshell.mechanics.prolongation.prolongate`,
-a spline in rest arc length through the coarse nodes), lies within ``BRANCH_TOL`` of the finer
-one at every node, for the nearest mirror image of the finer one (a symmetric grid's mirror twins
-are one branch). The distance of two resolutions of one equilibrium is their discretisation
-error (millimetres); the table of distances (:func:`distance_table`) shows the gap between
-those and the distances of distinct equilibria.
+*Same branch as at 4 edges per cell* is decided at equal resolution, where no discretisation
+error separates two states: the coarser of the two equilibria, prolongated onto the finer network
+(:func:`gridshell.mechanics.prolongation.prolongate`) and re-equilibrated there by Newton at
+full actuation without bias (the nested solve), must be the finer one, within ``SAME_TOL`` at
+every node (nearest mirror image: a symmetric grid's mirror twins are one branch). So a plain
+solve at k is compared with the reference path at k, and the plain solve at 2 is re-equilibrated
+at 4 and compared with the solve at 4. The reference path above 4 is that re-equilibration of the
+4-edge state; there the test is that Newton stayed on the branch: the increments between
+successive resolutions (k/2 prolongated onto k) shrink at least by ``SHRINK``, as the
+discretisation error of one equilibrium does, while a jump to another equilibrium would add its
+distance. Distances from the prolongated 4-edge state (the 4-edge solve's discretisation error)
+are reported alongside.
 """
 
 from __future__ import annotations
@@ -37,8 +42,10 @@ RESOLUTIONS = (2, 4, 8, 16, 32)
 BASE = 4
 #: Plain solves kept for comparison (edges per cell).
 PLAIN = (8, 16, 32)
-#: Largest node distance (m) between two states on the same branch.
-BRANCH_TOL = 0.02
+#: Largest node distance (m) between two equilibria at one resolution that count as one.
+SAME_TOL = 1e-3
+#: Largest ratio of successive increments along the reference path (a converging sequence).
+SHRINK = 0.8
 
 
 def initial_designs() -> list[tuple[str, gs.Design]]:
@@ -98,10 +105,25 @@ def why(result) -> str:
     return f"{text}; {result.selection}" if result.selection else text
 
 
-def row(label, design, k, solve, result, base) -> dict:
-    distance = np.nan
-    if result.converged and base.converged:
-        distance = 0.0 if result is base else branch_distance(result, base)
+def distance(a, b) -> float:
+    """:func:`branch_distance` (m), NaN unless both converged."""
+    return branch_distance(a, b) if a.converged and b.converged else np.nan
+
+
+def branch_word(to_branch: float) -> str:
+    """``same`` within SAME_TOL at equal resolution, ``other`` beyond, ``undecided`` without a
+    distance (a solve did not converge)."""
+    if np.isnan(to_branch):
+        return "undecided"
+    return "same" if to_branch <= SAME_TOL else "other"
+
+
+def row(label, design, k, solve, result, base, branch, to_branch=np.nan, **extra) -> dict:
+    """One solve: status, branch, distance to the prolongated 4-edge state (``base``) and at
+    equal resolution to the branch at 4 (``to_branch``, m), and ``extra`` (the reference path's
+    increment and its ratio to the one below, m and -; a ``note`` for the reason)."""
+    note = extra.pop("note", "")
+    increment = extra.pop("increment", np.nan)
     return dict(
         design=label,
         target=design.target.name,
@@ -109,30 +131,75 @@ def row(label, design, k, solve, result, base) -> dict:
         edges_per_cell=k,
         solve=solve,
         status=status(result),
-        to_base_mm=1e3 * distance,
-        same_branch=bool(distance <= BRANCH_TOL),
+        branch=branch,
+        to_4_mm=1e3 * (0.0 if result is base else distance(result, base)),
+        same_resolution_mm=1e3 * to_branch,
+        increment_mm=1e3 * increment,
+        increment_ratio=extra.pop("ratio", np.nan),
         energy_J=sum(result.energies.values()),
-        energy_at_4_J=sum(base.energies.values()),
         fitness=result.fit.fitness,
         iterations=result.iterations,
         wall_s=result.wall_time,
-        reason=why(result),
+        reason=why(result) + note,
     )
 
 
 def sweep_design(label: str, design: gs.Design) -> list[dict]:
     """Rows of one design: the reference path at every resolution, then the plain solves."""
-    plain = {k: gs.simulate(design, gs.SimulationSettings(nodes_per_cell=k)) for k in (2, BASE)}
-    base = plain[BASE]
-    rows = [row(label, design, k, "reference", plain[k], base) for k in (2, BASE)]
+    settings = gs.SimulationSettings
+    coarsest = gs.simulate(design, settings(nodes_per_cell=2))
+    base = gs.simulate(design, settings(nodes_per_cell=BASE))
+    path = {2: coarsest, BASE: base}
+    lifted = gs.simulate(design, settings(nodes_per_cell=BASE, coarse_nodes_per_cell=2), coarsest)
+    to_branch = distance(lifted, base)
+    note = (
+        f"; re-equilibrated at {BASE} edges per cell: {lifted.reason}, {status(lifted)}, "
+        f"energy {sum(lifted.energies.values()):.5g} J (the solve at {BASE}: "
+        f"{sum(base.energies.values()):.5g} J)"
+    )
+    rows = [
+        row(
+            label,
+            design,
+            2,
+            "reference",
+            coarsest,
+            base,
+            branch_word(to_branch),
+            to_branch,
+            note=note,
+        ),
+        row(
+            label, design, BASE, "reference", base, base, "same" if base.converged else "undecided"
+        ),
+    ]
+    previous = np.nan
     for k in RESOLUTIONS:
         if k > BASE:
-            settings = gs.SimulationSettings(nodes_per_cell=k, coarse_nodes_per_cell=BASE)
-            result = gs.simulate(design, settings, coarse=base)
-            rows.append(row(label, design, k, "reference", result, base))
+            path[k] = gs.simulate(
+                design, settings(nodes_per_cell=k, coarse_nodes_per_cell=BASE), coarse=base
+            )
+            increment = distance(path[k], path[k // 2])
+            ratio = increment / previous
+            branch = "jump" if ratio > SHRINK else ("same" if path[k].converged else "undecided")
+            rows.append(
+                row(
+                    label,
+                    design,
+                    k,
+                    "reference",
+                    path[k],
+                    base,
+                    branch,
+                    increment=increment,
+                    ratio=ratio,
+                )
+            )
+            previous = increment
     for k in PLAIN:
-        result = gs.simulate(design, gs.SimulationSettings(nodes_per_cell=k))
-        rows.append(row(label, design, k, "plain", result, base))
+        result = gs.simulate(design, settings(nodes_per_cell=k))
+        to_branch = distance(result, path[k])
+        rows.append(row(label, design, k, "plain", result, base, branch_word(to_branch), to_branch))
     return rows
 
 
@@ -147,20 +214,26 @@ def sweep(designs: list[tuple[str, gs.Design]]) -> pd.DataFrame:
 
 
 def cell(r) -> str:
-    """``ok`` converged, stable and on the branch at 4 edges per cell, ``other`` converged and
-    stable on another branch, ``unstable``, ``failed``; with the distance to the branch at 4
-    (mm) where there is one."""
-    word = r.status
-    if word == "ok" and not r.same_branch:
-        word = "other"
-    return word if np.isnan(r.to_base_mm) or r.to_base_mm == 0 else f"{word} {r.to_base_mm:.3g}"
+    """``ok`` converged, stable and on the branch at 4 edges per cell, with the distance from
+    the prolongated 4-edge state (mm); ``other`` stable on another branch, with the distance at
+    equal resolution; ``jump`` stable but the increment did not shrink, with the increment;
+    ``ok?`` stable, branch undecided; ``unstable``; ``failed``."""
+    if r.status != "ok":
+        return r.status
+    word, value = {
+        "same": ("ok", r.to_4_mm),
+        "other": ("other", r.same_resolution_mm),
+        "jump": ("jump", r.increment_mm),
+        "undecided": ("ok?", np.nan),
+    }[r.branch]
+    return word if np.isnan(value) or value == 0 else f"{word} {value:.3g}"
 
 
 def verdict(group: pd.DataFrame) -> str:
     """``ok`` when the reference path converges to a stable state on the branch at 4 edges per
     cell at every resolution, else what happened where."""
     path = group[group.solve == "reference"]
-    bad = path[(path.status != "ok") | ~path.same_branch]
+    bad = path[(path.status != "ok") | (path.branch != "same")]
     if bad.empty:
         return "ok"
     return "; ".join(f"{cell(r).split()[0]} at {r.edges_per_cell}" for r in bad.itertuples())
@@ -182,30 +255,34 @@ def wide_table(long: pd.DataFrame) -> pd.DataFrame:
 
 
 def failure_table(long: pd.DataFrame) -> pd.DataFrame:
-    """Every solve that did not end stable on the branch at 4 edges per cell, with its reason."""
-    bad = long[(long.status != "ok") | ~long.same_branch]
-    columns = ["design", "target", "rods", "edges_per_cell", "solve", "status", "to_base_mm"]
-    return bad[[*columns, "energy_J", "energy_at_4_J", "reason"]]
+    """Every solve that did not end stable on the branch at 4 edges per cell, with its
+    reason."""
+    bad = long[(long.status != "ok") | (long.branch != "same")]
+    columns = ["design", "target", "rods", "edges_per_cell", "solve", "status", "branch"]
+    return bad[[*columns, "to_4_mm", "same_resolution_mm", "energy_J", "reason"]]
 
 
 def distance_table(long: pd.DataFrame) -> pd.DataFrame:
-    """Per solve and resolution, over the converged states (the solve at 4 itself left out):
-    how many, the largest distance to the branch at 4 at or below ``BRANCH_TOL`` and the
-    smallest above it (mm)."""
-    converged = long[long.to_base_mm.notna() & (long.edges_per_cell != BASE)]
+    """Per solve and resolution (the solve at 4 left out), over the converged states: how
+    many, how many on the branch at 4 and on another; on the branch, the largest distance from
+    the prolongated 4-edge state and the largest distance at equal resolution (mm); on another,
+    the smallest distance at equal resolution (mm); the largest increment ratio."""
+    converged = long[(long.status != "failed") & (long.edges_per_cell != BASE)]
     out = []
     for (solve, k), group in converged.groupby(["solve", "edges_per_cell"], sort=False):
-        near = group.to_base_mm[group.same_branch]
-        far = group.to_base_mm[~group.same_branch]
+        same = group[group.branch == "same"]
+        other = group[group.branch == "other"]
         out.append(
             dict(
                 solve=solve,
                 edges_per_cell=k,
                 converged=len(group),
-                same_branch=len(near),
-                largest_same_mm=near.max() if len(near) else np.nan,
-                other_branch=len(far),
-                smallest_other_mm=far.min() if len(far) else np.nan,
+                same_branch=len(same),
+                other_branch=len(other),
+                largest_to_4_mm=same.to_4_mm.max(),
+                largest_same_resolution_mm=same.same_resolution_mm.max(),
+                smallest_other_mm=other.same_resolution_mm.min(),
+                largest_increment_ratio=group.increment_ratio.max(),
             )
         )
     return pd.DataFrame(out)
