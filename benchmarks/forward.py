@@ -25,9 +25,9 @@ forward_reference.*, forward_scaling.* and forward_exponents.* into --out.
 runs only the convergence sweep (:mod:`forward_sweep`): every area-based initial design of the
 paper targets with 10-26 rods and every simulation dataset in each DIR (a study's
 results/reference), at 2-32 edges per cell on the reference path (nested from 4) and plain;
-writes forward_sweep.csv (every solve), forward_sweep.md (per design), forward_sweep_failures.md
-(every solve not stable on the branch at 4 edges per cell, with its reason) and
-forward_sweep_distances.md (the distances to that branch, both sides of the bound).
+writes forward_sweep_solves.csv (every solve), forward_sweep.* (per design),
+forward_sweep_failures.* (every solve not stable on the branch at 4 edges per cell, with its
+reason) and forward_sweep_distances.* (the distances to that branch on both sides).
 """
 
 import os
@@ -135,10 +135,10 @@ def sweep(out: Path, directories: list[Path]) -> None:
     for directory in directories:
         designs += forward_sweep.study_designs(directory)
     long = forward_sweep.sweep(designs)
-    long.to_csv(out / "forward_sweep.csv", index=False)
     write(out, "forward_sweep", forward_sweep.wide_table(long))
     write(out, "forward_sweep_failures", forward_sweep.failure_table(long))
     write(out, "forward_sweep_distances", forward_sweep.distance_table(long))
+    long.to_csv(out / "forward_sweep_solves.csv", index=False)
 
 
 def main(argv=None):
