@@ -2,6 +2,8 @@
 gradients, the recorded evaluations, and a run whose final design is valid where it is
 reported."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -113,3 +115,30 @@ def test_a_search_without_a_feasible_design_is_certified_from_its_nearest_design
     c = outcome.certification
     assert c is not None and c.n_candidates == 2 and c.n_simulations >= 2
     assert outcome.fitness == c.fitness and outcome.reason == c.reason
+
+
+def test_feasibility_steps_bring_a_design_just_over_the_strain_limit_inside():
+    """With the limit 2 % below the Table 2 hemisphere's largest strain at the reference, its
+    design fails only on strain; without SLSQP, the Gauss-Newton feasibility steps on the
+    linearised constraints end on a valid design nearby."""
+    lower, upper = gene_bounds(TABLE2.gene_names, SEARCH.constraints)
+    strain = simulate(TABLE2, REFERENCE).max_strain
+    search = replace(SEARCH, strain_limit=0.98 * strain)
+    settings = CertifySettings(simulation=REFERENCE, candidates=1, max_iterations=0)
+    outcome = certify(
+        TABLE2.target, 5, TABLE2.genes[None, :], np.array([0.003]), search, lower, upper, settings
+    )
+    assert outcome.evaluated_reasons[0].startswith("strain")
+    assert outcome.valid and 1 < len(outcome.evaluated_fitness) <= 1 + settings.restoration_steps
+    assert np.abs(outcome.genes - TABLE2.genes).max() < 0.05
+    none = certify(
+        TABLE2.target,
+        5,
+        TABLE2.genes[None, :],
+        np.array([0.003]),
+        search,
+        lower,
+        upper,
+        replace(settings, restoration_steps=0),
+    )
+    assert not none.valid and len(none.evaluated_fitness) == 1

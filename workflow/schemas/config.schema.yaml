@@ -115,7 +115,7 @@ definitions:
       certification:
         type: object
         propertyNames:
-          enum: [candidates, max_iterations, tolerance]
+          enum: [candidates, max_iterations, tolerance, restoration_steps]
 
 properties:
   targets:
@@ -264,6 +264,7 @@ properties:
           candidates: {type: integer, minimum: 1, default: 4, description: "best distinct feasible search designs simulated at the reference"}
           max_iterations: {type: integer, minimum: 0, default: 30, description: "SLSQP iterations of the local phase with exact gradients (0: candidates only)"}
           tolerance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 1.0e-7, description: "SLSQP ftol"}
+          restoration_steps: {type: integer, minimum: 0, default: 4, description: "Gauss-Newton feasibility steps on the constraints when no reference evaluation is valid (0: none)"}
   reference:
     description: Forward re-simulation of every final design at reference fidelity.
     type: object

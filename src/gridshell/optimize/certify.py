@@ -22,7 +22,15 @@ continuation, finished at the reference resolution, :mod:`gridshell.simulation.n
    A point where the gradients do not exist (GC1-GC6 or reachability fail, no stable
    equilibrium, a topology change of the network) scores ten times the last objective, so the
    line search steps back from it.
-3. **Answer.** The best valid design of all reference evaluations (a rod loop makes a design
+3. **Feasibility steps.** When no reference evaluation is valid yet, up to
+   ``restoration_steps`` Gauss-Newton steps from the differentiable evaluation nearest to
+   validity (graded value): the least-norm change of the scaled genes that brings every
+   linearised constraint below ``RESTORATION_MARGIN`` up to it; a step that ends nearer but
+   not valid is taken and the margin doubled, one that does not is shortened fourfold.
+   SLSQP can stall just outside the strain limit: at 32 edges per cell a rod end's edge
+   count changes every ~1e-4 of a gene, so the reference outputs jump by a little there and
+   its line search on objective plus penalty stops; these steps look at the constraints only.
+4. **Answer.** The best valid design of all reference evaluations (a rod loop makes a design
    invalid, :mod:`gridshell.optimize.evaluation`). When there is none, the search's best
    design is kept and the reason says why it fails at the reference resolution.
 
@@ -60,6 +68,10 @@ logger = logging.getLogger(__name__)
 #: Height (m) that counts as one unit of the GC7 constraint (SLSQP wants scaled constraints).
 GROUND_SCALE = 0.01
 
+#: First target of a feasibility step, in units of each scaled constraint (strain: of the
+#: limit; rod loop: of its bound; GC7: of ``GROUND_SCALE``).
+RESTORATION_MARGIN = 0.01
+
 
 @dataclass(frozen=True)
 class CertifySettings:
@@ -68,7 +80,8 @@ class CertifySettings:
     ``simulation``: forward-simulation settings of the reference resolution (the pipeline passes
     those of ``config["reference"]``, so the final re-simulation repeats them exactly);
     ``candidates``: best distinct feasible search designs evaluated there; ``max_iterations``:
-    SLSQP iterations of the local phase (0: candidates only); ``tolerance``: its ``ftol``.
+    SLSQP iterations of the local phase (0: none); ``tolerance``: its ``ftol``;
+    ``restoration_steps``: feasibility steps when no reference evaluation is valid (0: none).
     """
 
     simulation: SimulationSettings = field(
@@ -77,9 +90,10 @@ class CertifySettings:
     candidates: int = 4
     max_iterations: int = 30
     tolerance: float = 1e-7
+    restoration_steps: int = 4
 
     def __post_init__(self):
-        for name, least in (("candidates", 1), ("max_iterations", 0)):
+        for name, least in (("candidates", 1), ("max_iterations", 0), ("restoration_steps", 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ValueError(f"certify {name} must be an integer >= {least}, got {value!r}")
@@ -141,6 +155,7 @@ class _ReferencePoints:
         self.values: list[float] = []
         self.reasons: list[str] = []
         self.graded: list[float] = []
+        self.differentiable: list[tuple[float, np.ndarray]] = []  # (graded value, u)
         self.last = 1.0
         self.n_simulations = 0
 
@@ -171,7 +186,12 @@ class _ReferencePoints:
         except (TopologyChangeError, ValueError) as exc:
             logger.debug("no sensitivities at a reference point: %s", exc)
             return None
+        self.differentiable.append((verdict.graded, u))
         return gradients
+
+    @property
+    def any_valid(self) -> bool:
+        return bool(np.isfinite(self.values).any())
 
     def objective(self, u):
         g = self(u)
@@ -205,6 +225,31 @@ class _ReferencePoints:
                 g.d_z_min * self.span / GROUND_SCALE,
             ]
         )
+
+
+def _restore(points: _ReferencePoints, steps: int) -> None:
+    """Feasibility steps (module docstring, step 3) until a reference evaluation is valid."""
+    if not points.differentiable:
+        return
+    graded, u = min(points.differentiable, key=lambda pair: pair[0])
+    margin, scale = RESTORATION_MARGIN, 1.0
+    for _ in range(steps):
+        c, jacobian = points.constraints(u), points.constraint_gradients(u)
+        short = c < margin
+        if not short.any():
+            return  # the constraints hold: what fails is not differentiable here
+        step = np.linalg.lstsq(jacobian[short], margin - c[short], rcond=None)[0]
+        trial = np.clip(u + scale * step, 0.0, 1.0)
+        differentiable = len(points.differentiable)
+        points(trial)
+        logger.info("feasibility step (margin %g, x %g): %s", margin, scale, points.reasons[-1])
+        if points.any_valid:
+            return
+        if len(points.differentiable) > differentiable and points.differentiable[-1][0] < graded:
+            graded, u = points.differentiable[-1]
+            margin, scale = 2.0 * margin, 1.0  # nearer, still short: aim further inside
+        else:
+            scale /= 4.0  # farther or not differentiable: a shorter step of the same kind
 
 
 def certify(
@@ -246,6 +291,8 @@ def certify(
             ],
             options={"maxiter": settings.max_iterations, "ftol": settings.tolerance},
         )
+    if not points.any_valid:
+        _restore(points, settings.restoration_steps)
     genes, fitness = np.array(points.rows), np.array(points.values, dtype=float)
     reasons = points.reasons
     valid = np.flatnonzero(np.isfinite(fitness))
