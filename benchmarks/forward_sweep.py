@@ -23,6 +23,7 @@ are reported alongside.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -110,6 +111,39 @@ def distance(a, b) -> float:
     return branch_distance(a, b) if a.converged and b.converged else np.nan
 
 
+def energy(result) -> float:
+    """Total energy (J) of a result."""
+    return sum(result.energies.values())
+
+
+def branch_at_coarsest(design: gs.Design, coarsest, base) -> str:
+    """Whether the branch at 4 edges per cell exists at 2, in words: the 4-edge equilibrium
+    sampled onto the 2-edge network (its spline at the 2-edge nodes' rest arc lengths; the
+    prescribed ends where the 2-edge solve put them) and re-equilibrated there by Newton from
+    it (as a warm start); that state carried back to 4 is or is not the 4-edge one."""
+    start = prolongate(base.network, base.positions, coarsest.network)
+    fixed = coarsest.network.fixed_nodes
+    start[fixed] = coarsest.positions[fixed]
+    settings = gs.SimulationSettings(nodes_per_cell=2)
+    down = gs.simulate(design, settings, warm_start=replace(coarsest, positions=start))
+    if not down.converged or not down.selection.startswith("warm start"):
+        return f"; the branch at {BASE} sampled at 2: Newton failed ({down.selection})"
+    back = gs.simulate(
+        design, replace(settings, nodes_per_cell=BASE, coarse_nodes_per_cell=2), coarse=down
+    )
+    gap = distance(back, base)
+    found = (
+        "the branch exists at 2 edges per cell"
+        if gap <= SAME_TOL
+        else "Newton at 2 edges per cell leaves that branch"
+    )
+    return (
+        f"; the branch at {BASE} sampled at 2 and re-equilibrated: {status(down)}, energy "
+        f"{energy(down):.5g} J against {energy(coarsest):.5g} J here, {1e3 * gap:.3g} mm from "
+        f"that branch back at {BASE}: {found}"
+    )
+
+
 def branch_word(to_branch: float) -> str:
     """``same`` within SAME_TOL at equal resolution, ``other`` beyond, ``undecided`` without a
     distance (a solve did not converge)."""
@@ -136,7 +170,7 @@ def row(label, design, k, solve, result, base, branch, to_branch=np.nan, **extra
         same_resolution_mm=1e3 * to_branch,
         increment_mm=1e3 * increment,
         increment_ratio=extra.pop("ratio", np.nan),
-        energy_J=sum(result.energies.values()),
+        energy_J=energy(result),
         fitness=result.fit.fitness,
         iterations=result.iterations,
         wall_s=result.wall_time,
@@ -154,9 +188,10 @@ def sweep_design(label: str, design: gs.Design) -> list[dict]:
     to_branch = distance(lifted, base)
     note = (
         f"; re-equilibrated at {BASE} edges per cell: {lifted.reason}, {status(lifted)}, "
-        f"energy {sum(lifted.energies.values()):.5g} J (the solve at {BASE}: "
-        f"{sum(base.energies.values()):.5g} J)"
+        f"energy {energy(lifted):.5g} J (the solve at {BASE}: {energy(base):.5g} J)"
     )
+    if branch_word(to_branch) == "other":
+        note += branch_at_coarsest(design, coarsest, base)
     rows = [
         row(
             label,
