@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import LinAlgError, cho_factor, cho_solve, eigh, lu_factor, lu_solve
 from scipy.sparse import identity, issparse
-from scipy.sparse.linalg import LinearOperator, eigsh, splu, spsolve_triangular
+from scipy.sparse.linalg import LinearOperator, eigsh, splu
 from threadpoolctl import ThreadpoolController
 
 from gridshell.solvers.banded import SymmetricBand
@@ -70,8 +70,10 @@ def negative_curvature_direction(H) -> np.ndarray | None:
     Dense: the eigenvector of the smallest eigenvalue. Sparse: with P H P^T = L D L^T (SuperLU,
     symmetric ordering, no pivoting, U = D L^T), the vector w solving U w = D_k e_k at the most
     negative pivot D_k satisfies w^T (P H P^T) w = D_k, so v = P^T w (``w[perm_c]``) has
-    v.H.v = D_k < 0: one triangular solve, no eigensolver. A band is treated as the dense or
-    sparse matrix of its size."""
+    v.H.v = D_k < 0, no eigensolver. w comes from one solve with the whole factor, of H v = b
+    for b = L D_k e_k permuted back (SuperLU's own triangular solves, several times faster than
+    a sparse triangular solve with U alone). A band is treated as the dense or sparse matrix of
+    its size."""
     if isinstance(H, SymmetricBand):
         H = H.toarray() if H.shape[0] <= DENSE_LIMIT else H.tocsc()
     if not issparse(H):
@@ -82,10 +84,11 @@ def negative_curvature_direction(H) -> np.ndarray | None:
         return None
     pivots = lu.U.diagonal()
     k = int(np.argmin(pivots))
-    rhs = np.zeros(H.shape[0])
-    rhs[k] = pivots[k]
-    w = spsolve_triangular(lu.U.tocsr(), rhs, lower=False)
-    return w[lu.perm_c]
+    L = lu.L
+    rows = slice(L.indptr[k], L.indptr[k + 1])
+    b = np.zeros(H.shape[0])
+    b[L.indices[rows]] = pivots[k] * L.data[rows]  # L D_k e_k, so that L^-1 b = D_k e_k
+    return lu.solve(b[lu.perm_r])
 
 
 def solve_pivoted(H, rhs: np.ndarray) -> np.ndarray | None:
@@ -113,6 +116,35 @@ def shifted(H, mu: float):
     return H + mu * np.eye(H.shape[0])
 
 
+def _shifted_factor(H, mu: float):
+    """Cholesky factor of H + mu I, or None when that is not positive definite."""
+    if isinstance(H, SymmetricBand):
+        return H.cholesky(mu)
+    factor, definite = factor_symmetric(shifted(H, mu))
+    return factor if definite else None
+
+
+def _shifts(mu: float, growth: float, max_tries: int) -> list[float]:
+    """mu_1 = mu, mu_(k+1) = growth mu_k, ..., mu_max_tries (mu_k at index k - 1)."""
+    shifts = [mu]
+    for _ in range(max_tries - 1):
+        shifts.append(shifts[-1] * growth)
+    return shifts
+
+
+def _gallop(H, shifts: list[float]):
+    """(low, high, factor of H + mu_high I) for the shifts mu_k = ``shifts[k - 1]`` tried at
+    k = 1, 2, 4, ... (capped at the last) until one is positive definite: mu_high the first
+    definite one of these, mu_low (mu_0 = 0) the last indefinite one; factor None when none of
+    them is definite."""
+    low, high = 0, 1
+    while True:
+        factor = _shifted_factor(H, shifts[high - 1])
+        if factor is not None or high == len(shifts):
+            return low, high, factor
+        low, high = high, min(2 * high, len(shifts))
+
+
 def first_definite_shift(H, mu: float, growth: float, max_tries: int):
     """(k, factor of H + mu_k I) for the first k <= ``max_tries`` of the shifts mu_1 = mu,
     mu_(k+1) = growth mu_k that make the indefinite H positive definite, or (max_tries, None).
@@ -121,27 +153,13 @@ def first_definite_shift(H, mu: float, growth: float, max_tries: int):
     (k = 1, 2, 4, ... until definite, then bisection between the last two) finds the k that
     trying k = 1, 2, ... in turn would, with about 2 log2(k) + 1 factorisations: the shift
     needed is usually one of the first few (k = 1..4 on the gridshells)."""
-    shifts = [mu]
-    for _ in range(max_tries - 1):
-        shifts.append(shifts[-1] * growth)
-
-    def definite_factor(k):
-        if isinstance(H, SymmetricBand):
-            return H.cholesky(shifts[k - 1])
-        factor, definite = factor_symmetric(shifted(H, shifts[k - 1]))
-        return factor if definite else None
-
-    low, high, best = 0, 1, None  # H + mu_low I is indefinite (mu_0 = 0)
-    while True:
-        best = definite_factor(high)
-        if best is not None:
-            break
-        if high == max_tries:
-            return max_tries, None
-        low, high = high, min(2 * high, max_tries)
+    shifts = _shifts(mu, growth, max_tries)
+    low, high, best = _gallop(H, shifts)
+    if best is None:
+        return max_tries, None
     while high - low > 1:  # H + mu_high I is positive definite
         middle = (low + high) // 2
-        factor = definite_factor(middle)
+        factor = _shifted_factor(H, shifts[middle - 1])
         if factor is None:
             low = middle
         else:
@@ -154,10 +172,14 @@ def lowest_mode(H, tol: float = 1e-8) -> tuple[float, np.ndarray] | None:
     definite.
 
     Dense (up to ``DENSE_LIMIT`` unknowns): LAPACK. Larger: shift-invert Lanczos (ARPACK) about
-    -mu, with mu the first diagonal shift of :func:`first_definite_shift` that makes H + mu I
-    positive definite; every eigenvalue then exceeds -mu, so the one nearest -mu is the
-    smallest, and each Lanczos step is a solve with the Cholesky factor of H + mu I. The start
-    vector is fixed, so the answer is reproducible."""
+    -mu, with mu a diagonal shift that makes H + mu I positive definite; every eigenvalue then
+    exceeds -mu, so the one nearest -mu is the smallest, and each Lanczos step is a solve with
+    the Cholesky factor of H + mu I. mu is the first definite one of the shifts that the
+    galloping phase of :func:`first_definite_shift` tries (k = 1, 2, 4, ...), without its
+    bisection: any definite shift gives the same eigenpair, a smaller one only fewer Lanczos
+    steps, and each of the bisection's factorisations costs as much as several Lanczos steps
+    (where the galloping shift is the first definite one, as on the gridshells' saddles, the
+    bisection only confirms it). The start vector is fixed, so the answer is reproducible."""
     if isinstance(H, SymmetricBand) and H.shape[0] <= DENSE_LIMIT:
         H = H.toarray()
     if not issparse(H) and not isinstance(H, SymmetricBand):
@@ -167,7 +189,7 @@ def lowest_mode(H, tol: float = 1e-8) -> tuple[float, np.ndarray] | None:
     # definite H the smallest shift is definite and eigsh finds a positive eigenvalue
     diag = np.abs(H.diagonal())
     mu = 1e-6 * (diag.mean() if diag.size and diag.mean() > 0 else 1.0)
-    tries, factor = first_definite_shift(H, mu, 10.0, 12)
+    _, tries, factor = _gallop(H, _shifts(mu, 10.0, 12))
     if factor is None:
         return None
     mu *= 10.0 ** (tries - 1)
