@@ -9,8 +9,9 @@ import pytest
 
 from gridshell.design.design import Design, paper_design
 from gridshell.design.initial_guess import initial_genes
+from gridshell.mechanics.base import NetworkModel
 from gridshell.mechanics.network import gridshell_network
-from gridshell.mechanics.prolongation import prolongate
+from gridshell.mechanics.prolongation import edges_per_cell, prolongate
 from gridshell.mechanics.section import Section
 from gridshell.simulation import SimulationSettings, simulate, simulate_network
 from gridshell.surfaces import paper_target
@@ -233,6 +234,27 @@ def test_multistable_design_follows_the_branch_of_its_coarse_solve():
     assert dynamic.converged and dynamic.stability.stable
     assert gap(dynamic, plain) > 0.05
     assert "(t <= 3 s)" in dynamic.selection and "(t <= 3 s)" not in static.selection
+
+
+def test_the_finish_reduces_only_by_the_mirrors_the_coarse_state_keeps(monkeypatch):
+    """The fine model of a nested solve is put on the unknowns of the mirrors its start state
+    keeps straight away: the reduction by the whole group, which that state breaks, is never
+    built on the fine network."""
+    built = []
+    original = NetworkModel.mirror_dofmap
+
+    def recording(model, group):
+        built.append((edges_per_cell(model.network), len(group)))
+        return original(model, group)
+
+    monkeypatch.setattr(NetworkModel, "mirror_dofmap", recording)
+    settings = SimulationSettings(nodes_per_cell=8, coarse_nodes_per_cell=4)
+    nested = simulate(gaussian_initial(9), settings)
+    assert nested.converged and nested.symmetry.endswith(
+        "(coarse equilibrium keeps 4 of 8 mirrors)"
+    )
+    assert [size for k, size in built if k == 8] == [4]
+    assert [size for k, size in built if k == 4] == [8, 4]  # the coarse continuation and escape
 
 
 @pytest.mark.slow

@@ -79,18 +79,19 @@ def check_coarse(
 
 
 def nested_start(
-    model, network: RodNetwork, coarse: SimulationResult, symmetry: str
+    model, network: RodNetwork, coarse: SimulationResult, symmetry: str, group
 ) -> tuple[np.ndarray | None, str, str]:
     """Fine DOF vector at full actuation from the coarse equilibrium, the branch selection in
-    words, and the symmetry note (changed when the coarse state is asymmetric: the model is then
-    put on all free DOFs). The DOF vector is None when the coarse solve did not converge.
+    words, and the symmetry note (:func:`fit_to_reduction` puts the model on the mirrors of
+    ``group`` that the coarse state keeps). The DOF vector is None when the coarse solve did
+    not converge (the model is then left as it was).
 
     Twist DOFs (full model) start at zero about the fine reference frames."""
     k, fine_k = edges_per_cell(coarse.network), edges_per_cell(network)
     if not coarse.converged:
         return None, f"coarse solve at {k} edges per cell failed ({coarse.reason})", symmetry
     positions, symmetry = fit_to_reduction(
-        model, coarse.network, coarse.positions, symmetry, "coarse equilibrium"
+        model, coarse.network, coarse.positions, symmetry, group, "coarse equilibrium"
     )
     q = np.zeros(model.n_dofs)
     q[: 3 * network.n_nodes] = prolongate(coarse.network, positions, network).ravel()
@@ -117,23 +118,25 @@ def nested_snapshots(
 
 
 def fit_to_reduction(
-    model, network: RodNetwork, positions: np.ndarray, symmetry: str, what: str
+    model, network: RodNetwork, positions: np.ndarray, symmetry: str, group, what: str
 ) -> tuple[np.ndarray, str]:
     """A start state (m, on ``network``, which may be coarser than ``model.network``) for
-    Newton on ``model``'s unknowns, and the symmetry note. On a symmetry reduction, the state is
-    symmetrised exactly onto the mirrors it keeps (all of them for a symmetric state; for one
-    that left a saddle, the subgroup the escape kept) and the model is put on the unknowns of
-    that subgroup: a reduction by mirrors the state breaks would project it back onto the
-    saddle."""
-    if model.dofs.n_reduced == len(model.free) or len(network.spring_pairs):
+    Newton on ``model``'s unknowns, and the symmetry note. With the mirror ``group`` of
+    ``model.network`` (None: no reduction, the model and ``symmetry`` stay as they are), the
+    state is symmetrised exactly onto the mirrors it keeps (all of them for a symmetric state;
+    for one that left a saddle, the subgroup the escape kept) and the model is put on the
+    unknowns of those mirrors: a reduction by mirrors the state breaks would project it back
+    onto the saddle."""
+    if group is None or len(network.spring_pairs):
         return positions, symmetry  # no reduction (none uses spring-joined node pairs)
-    group = symmetry_group(network)
-    kept = stabiliser(positions, group, ASYMMETRY_TOL)
-    if len(kept) == len(group):
-        return invariant_part(positions, group), symmetry
-    model_kept = same_mirrors(symmetry_group(model.network), kept)
+    own = symmetry_group(network)
+    kept = stabiliser(positions, own, ASYMMETRY_TOL)
+    if len(kept) == len(own):
+        model.use_dofmap(model.mirror_dofmap(group))
+        return invariant_part(positions, own), model.dofs.description
+    model_kept = same_mirrors(group, kept)
     model.use_dofmap(
         model.mirror_dofmap(model_kept) if len(model_kept) > 1 else DofMap.identity(model.free)
     )
-    note = f"{model.dofs.description} ({what} keeps {len(kept)} of {len(group)} mirrors)"
+    note = f"{model.dofs.description} ({what} keeps {len(kept)} of {len(own)} mirrors)"
     return invariant_part(positions, kept), note

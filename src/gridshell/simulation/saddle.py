@@ -26,11 +26,17 @@ from gridshell.solvers.static import solve_from_nearby
 
 
 def reduce_by_symmetry(
-    model, network: RodNetwork, settings: SimulationSettings, broken: bool = False
+    model,
+    network: RodNetwork,
+    settings: SimulationSettings,
+    broken: bool = False,
+    apply: bool = True,
 ) -> tuple[str, list | None]:
     """Solve on mirror-image representatives when allowed (not when an imperfection has
     ``broken`` the symmetry); returns what was done, in words, and the mirror group used (None
-    when none)."""
+    when none). ``apply=False`` only finds the group, for a caller that puts the model on the
+    mirrors its start state keeps (:func:`gridshell.simulation.nested.fit_to_reduction`): the
+    reduction by the whole group would be built for nothing where that state keeps fewer."""
     if settings.symmetry == "none" or settings.solver != "static":
         return "none", None
     if broken:
@@ -45,6 +51,8 @@ def reduce_by_symmetry(
     group = symmetry_group(network)
     if len(group) == 1:
         return "none (no mirror symmetry)", None
+    if not apply:
+        return f"{len(group)}-fold mirror symmetry", group
     model.use_dofmap(model.mirror_dofmap(group))
     return model.dofs.description, group
 

@@ -201,18 +201,20 @@ def simulate_network(
         )
     selection = branch_selection(settings, imperfection, static_settings)
     broken = imperfection is not None and bool(imperfection.load or imperfection.shape)
-    reduction, group = reduce_by_symmetry(model, network, settings, broken)
     outcome, q_near, near = None, None, ""
     warm = warm and settings.solver == "static"
+    # a start from a nearby state reduces by the mirrors that state keeps (fit_to_reduction)
+    nearby = warm or (coarse is not None and coarse.converged)
+    reduction, group = reduce_by_symmetry(model, network, settings, broken, apply=not nearby)
     if warm:
         positions, reduction = fit_to_reduction(
-            model, warm_start.network, warm_start.positions, reduction, "warm start"
+            model, warm_start.network, warm_start.positions, reduction, group, "warm start"
         )
         q_near = q0.copy()
         q_near[: 3 * network.n_nodes] = positions.ravel()
         near = "warm start from a nearby design's equilibrium (keeps its branch)"
     elif coarse is not None:
-        q_near, near, reduction = nested_start(model, network, coarse, reduction)
+        q_near, near, reduction = nested_start(model, network, coarse, reduction, group)
     if q_near is not None:
         outcome = solve_from_nearby(model, q_near, newton)
         if outcome.converged:
