@@ -42,6 +42,22 @@ def test_derivatives_match_finite_differences():
     np.testing.assert_allclose(h.f_yy(x, y), fd_y(h.f_y), **tol)
 
 
+def test_a_removable_singularity_gets_its_limit_and_the_domain_keeps_its_nans():
+    """The cosine bell's expression of f_x has 0/0 at the apex; a smooth height has the limits
+    f_x = f_y = f_xy = 0, f_xx = f_yy = -0.3 k**2 there. Outside the domain of a sqrt the
+    values stay NaN, and an infinite slope at its rim stays infinite."""
+    bell = parse_height_formula("0.3*cos(k*sqrt(x**2 + y**2))", {"k": np.pi})
+    x = np.array([0.0, 1e-3])
+    for name, apex in (("f_x", 0.0), ("f_y", 0.0), ("f_xy", 0.0)):
+        assert getattr(bell, name)(x, 0.0)[0] == pytest.approx(apex, abs=1e-9), name
+    for name in ("f_xx", "f_yy"):
+        values = getattr(bell, name)(x, 0.0)
+        np.testing.assert_allclose(values, -0.3 * np.pi**2, rtol=1e-5, err_msg=name)
+    cap = parse_height_formula("sqrt(1 - x**2 - y**2)")
+    assert np.isnan(cap.f(2.0, 0.0)) and np.isnan(cap.f_x(2.0, 0.0))
+    assert cap.f_x(1.0, 0.0) == -np.inf
+
+
 def test_outputs_broadcast_including_constants():
     h = parse_height_formula("2 + 0*x")
     out = h.f(np.zeros((3, 4)), 1.0)

@@ -13,7 +13,8 @@ continuation, finished at the reference resolution, :mod:`gridshell.simulation.n
    reachability, converged, stable, strain limit).
 2. **Local phase.** SLSQP (scipy) from the best valid candidate (or, when none is valid, the
    one nearest to validity by the graded value of :mod:`gridshell.optimize.evaluation`), on
-   the genes scaled to their bounds: it minimises the search's eq. (22) measure subject to the
+   the genes scaled to their bounds (and the objective scaled so that its first step is
+   ``FIRST_STEP`` long): it minimises the search's eq. (22) measure subject to the
    KS aggregate of the axial strains <= the strain limit (a smooth upper bound of the largest
    strain, :func:`gridshell.simulation.strain_ks`), the KS aggregate of the stations'
    distances to the target <= the rod-loop bound and the lowest free node >= 0 (GC7), all
@@ -67,6 +68,12 @@ logger = logging.getLogger(__name__)
 
 #: Height (m) that counts as one unit of the GC7 constraint (SLSQP wants scaled constraints).
 GROUND_SCALE = 0.01
+
+#: Length of SLSQP's first step in scaled genes. Its first quasi-Newton matrix is the identity,
+#: so the objective is scaled to make its gradient this long at the start; unscaled, eq. (22)'s
+#: gradient (of order 1-10 per gene range) sends the first step to the bounds, far from the
+#: start, and the line search seldom finds its way back.
+FIRST_STEP = 0.1
 
 #: First target of a feasibility step, in units of each scaled constraint (strain: of the
 #: limit; rod loop: of its bound; GC7: of ``GROUND_SCALE``).
@@ -152,6 +159,7 @@ class _ReferencePoints:
         self.lower, self.span = lower, upper - lower
         self.cache: dict[bytes, tuple | None] = {}
         self.rows: list[np.ndarray] = []
+        self.scaled: list[np.ndarray] = []  # the scaled genes u of each row
         self.values: list[float] = []
         self.reasons: list[str] = []
         self.graded: list[float] = []
@@ -174,6 +182,7 @@ class _ReferencePoints:
         self.n_simulations += 1
         verdict = check_result(result, self.settings)
         self.rows.append(genes)
+        self.scaled.append(u)
         self.values.append(verdict.fitness)
         self.reasons.append(verdict.reason)
         self.graded.append(verdict.graded)
@@ -275,11 +284,13 @@ def certify(
         points(u)
     if settings.max_iterations > 0 and points.rows:
         ranking = np.where(np.isfinite(points.values), points.values, points.graded)
-        start = points.rows[int(np.argmin(ranking))]
+        start = points.scaled[int(np.argmin(ranking))]
+        length = float(np.linalg.norm(points.objective_gradient(start)))
+        scale = FIRST_STEP / length if length > 0 else 1.0
         minimize(
-            points.objective,
-            (start - lower) / (upper - lower),
-            jac=points.objective_gradient,
+            lambda u: scale * points.objective(u),
+            start,
+            jac=lambda u: scale * points.objective_gradient(u),
             method="SLSQP",
             bounds=[(0.0, 1.0)] * len(candidates[0]),
             constraints=[
@@ -289,7 +300,7 @@ def certify(
                     "jac": points.constraint_gradients,
                 }
             ],
-            options={"maxiter": settings.max_iterations, "ftol": settings.tolerance},
+            options={"maxiter": settings.max_iterations, "ftol": scale * settings.tolerance},
         )
     if not points.any_valid:
         _restore(points, settings.restoration_steps)

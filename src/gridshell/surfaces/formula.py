@@ -58,18 +58,25 @@ def _fail(text: str, problem: str) -> FormulaError:
     return FormulaError(f"bad height formula {text!r}: {problem}")
 
 
+#: Offset (relative to max(1, |argument|)) at which a removable singularity is evaluated.
+REMOVABLE_STEP = 1e-7
+
+
 def lambdify_stack(exprs, symbols) -> Callable[..., np.ndarray]:
     """numpy callable of ``symbols`` -> float array (len(exprs), *broadcast shape).
 
     Constants are broadcast to the input shape (each value is written into
     its row of the output, which broadcasts it).  Invalid operations (e.g.
     sqrt of a negative number) give NaN without a warning; callers decide
-    what a NaN means.
+    what a NaN means.  A NaN at an isolated point where the expression has a
+    limit, such as 0/0 in the derivative x / sqrt(x**2 + y**2) of a smooth
+    height cos(sqrt(x**2 + y**2)) at its apex, is replaced by the mean of the
+    values at ``REMOVABLE_STEP`` on both sides of it along every argument
+    (the limit, to O(step**2)), when those are all finite.
     """
     raw = sympy.lambdify(symbols, list(exprs), "numpy", cse=True)
 
-    def evaluate(*args):
-        args = np.broadcast_arrays(*(np.asarray(arg, dtype=float) for arg in args))
+    def stack(args) -> np.ndarray:
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             values = raw(*args)
         out = np.empty((len(values), *args[0].shape))
@@ -77,7 +84,32 @@ def lambdify_stack(exprs, symbols) -> Callable[..., np.ndarray]:
             out[row] = value
         return out
 
+    def evaluate(*args):
+        args = np.broadcast_arrays(*(np.asarray(arg, dtype=float) for arg in args))
+        out = stack(args)
+        if np.isnan(out).any():
+            _remove_singularities(out, args, stack)
+        return out
+
     return evaluate
+
+
+def _remove_singularities(out: np.ndarray, args, stack) -> None:
+    """Replace in ``out`` the NaNs at points whose neighbours on both sides along every
+    argument are finite by their mean (see :func:`lambdify_stack`)."""
+    points = np.isnan(out).any(axis=0)
+    at = [np.atleast_1d(a[points]) for a in args]
+    around = []
+    for k in range(len(at)):
+        step = REMOVABLE_STEP * np.maximum(1.0, np.abs(at[k]))
+        for sign in (1.0, -1.0):
+            moved = [a + sign * step if j == k else a for j, a in enumerate(at)]
+            around.append(stack(moved))
+    mean = np.mean(around, axis=0)
+    values = out[:, points]
+    fixable = np.isnan(values) & np.all(np.isfinite(around), axis=0)
+    values[fixable] = mean[fixable]
+    out[:, points] = values
 
 
 def _vectorise(expr: sympy.Expr) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
