@@ -132,8 +132,9 @@ def _representatives(rows: np.ndarray, kept, n_nodes: int) -> tuple[np.ndarray, 
     if not np.array_equal(own[order][slot], keys):
         raise ValueError("a mirror of the network's group maps an element onto none")
     first = order[slot].reshape(len(kept), -1).min(axis=0)
-    representatives = np.unique(first)
-    return representatives, np.bincount(first, minlength=len(rows))[representatives].astype(float)
+    size = np.bincount(first, minlength=len(rows))
+    representatives = np.flatnonzero(size)  # np.unique(first), without its sort
+    return representatives, size[representatives].astype(float)
 
 
 def _element_keys(rows: np.ndarray, n_nodes: int) -> np.ndarray:

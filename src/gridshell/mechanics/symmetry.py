@@ -80,13 +80,16 @@ def _node_permutations(rest: np.ndarray, mirrors: list[np.ndarray], tol: float) 
     for g in mirrors:
         source = np.argmax(np.abs(g), axis=1)  # image coordinate a is g[a, source[a]] * x[source]
         image = keys(source + 3 * (g[np.arange(3), source] < 0))
-        slot = np.minimum(np.searchsorted(sorted_keys, image), n - 1)
-        perm = order[slot]
-        matched = np.array_equal(sorted_keys[slot], image)
+        # the images' keys are the nodes' (unique) keys permuted exactly when g maps nodes to
+        # nodes: then the node with the k-th smallest image key goes to the k-th smallest node
+        by_image = np.argsort(image, kind="stable")
+        if not np.array_equal(image[by_image], sorted_keys):
+            out.append(None)
+            continue
+        perm = np.empty(n, dtype=order.dtype)
+        perm[by_image] = order
         out.append(
-            perm
-            if matched and np.linalg.norm(rest[perm] - rest @ g.T, axis=1).max(initial=0) <= tol
-            else None
+            perm if np.linalg.norm(rest[perm] - rest @ g.T, axis=1).max(initial=0) <= tol else None
         )
     return out
 
@@ -191,6 +194,13 @@ def mirror_dofs(
     return out
 
 
+def _sorted_unique(values: np.ndarray) -> np.ndarray:
+    """np.unique of ``values``, in one pass when they are sorted already (free DOFs are)."""
+    if np.all(values[1:] >= values[:-1]):
+        return values[np.concatenate([[True], values[1:] > values[:-1]])]
+    return np.unique(values)
+
+
 def symmetric_dofmap(
     network: RodNetwork,
     free_dofs: np.ndarray,
@@ -209,17 +219,21 @@ def symmetric_dofmap(
     """
     mirrors = np.array([g for g, _ in group])  # (G, 3, 3)
     images = np.array([perm for _, perm in group])  # (G, N)
-    nodes = np.unique(free_dofs[free_dofs < 3 * network.n_nodes] // 3)
+    nodes = _sorted_unique(free_dofs[free_dofs < 3 * network.n_nodes] // 3)
     rep = images[:, nodes].min(axis=0)  # orbit representative
     reps, rep_slot = np.unique(rep, return_inverse=True)
     stabilisers = images[:, reps] == reps  # (G, R)
-    kinds, kind_of_rep = np.unique(stabilisers.T, axis=0, return_inverse=True)
-    bases = np.array([_fixed_space(mirrors[kind]) for kind in kinds])
+    # the stabiliser of each representative as a bit mask over the mirrors (G <= 8)
+    masks = (stabilisers << np.arange(len(group))[:, None]).sum(axis=0)
+    kinds, kind_of_rep = np.unique(masks, return_inverse=True)
+    bases = np.array(
+        [_fixed_space(mirrors[(kind >> np.arange(len(group))) & 1 == 1]) for kind in kinds]
+    )
     basis = bases[kind_of_rep.ravel()]  # (R, 3, 3)
     width = (np.abs(basis).sum(axis=1) > 0).sum(axis=1)  # unknowns per orbit
     offset = np.concatenate([[0], np.cumsum(width)])
     carrier = np.argmax(images[:, rep] == nodes, axis=0)  # mirror: rep -> node
-    image = np.einsum("nij,njk->nik", mirrors[carrier], basis[rep_slot])  # (n, 3, 3)
+    image = mirrors[carrier] @ basis[rep_slot]  # (n, 3, 3): signed permutations, exact
     nonzero = np.abs(image) > 1e-12
     if np.any(nonzero.sum(axis=2) > 1):
         raise ValueError("mirror map mixes unknowns; not a coordinate symmetry")
