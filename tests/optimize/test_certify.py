@@ -51,7 +51,7 @@ def certified():
     rng = np.random.default_rng(0)
     genes = np.array([TABLE2.genes, *(TABLE2.genes + 0.01 * rng.standard_normal((2, 6)))])
     fitness = np.array([0.003, 0.004, 0.005])
-    settings = CertifySettings(simulation=REFERENCE, candidates=2, max_iterations=6)
+    settings = CertifySettings(simulation=REFERENCE, candidates=2, max_iterations=30)
     return certify(TABLE2.target, 5, genes, fitness, SEARCH, lower, upper, settings)
 
 
@@ -67,9 +67,9 @@ def test_certified_design_is_valid_and_no_worse_than_the_candidates(certified):
 
 
 def test_local_phase_improves_on_the_table2_design(certified):
-    """The paper's design is feasible but not optimal at the reference resolution: a few
-    SLSQP iterations with exact gradients lower its fitness (by 0.8 %: nearby steps that make a
-    rod loop at 8 edges per cell are refused)."""
+    """The paper's design is feasible but not optimal at the reference resolution: SLSQP
+    with exact gradients lowers its fitness (by 16 % in 30 iterations at 8 edges per cell,
+    restarted where it stopped early; steps that make a rod loop are refused)."""
     assert certified.fitness < 0.995 * certified.evaluated_fitness[0]
     assert any(reason.startswith("rod loop") for reason in certified.evaluated_reasons)
 

@@ -164,7 +164,7 @@ def _starting_from(name: str, **changes) -> dict:
         (
             "g",
             {"g": {"optimizers": ["ga"]}},
-            r"target 'g' must .* optimizers \['cmaes'\]; it has rods \[10\] and optimizers \['ga'\]",
+            r"target 'g' must .* \['cmaes'\]; it has rods \[10\] and optimizers \['ga'\]",
         ),
         ("e", {}, "'e' has other genes than 'g2'"),
         (

@@ -22,7 +22,8 @@ continuation, finished at the reference resolution, :mod:`gridshell.simulation.n
    point is a fresh reference simulation, the same protocol the final re-simulation repeats.
    A point where the gradients do not exist (GC1-GC6 or reachability fail, no stable
    equilibrium, a topology change of the network) scores ten times the last objective, so the
-   line search steps back from it.
+   line search steps back from it. SLSQP often stops early there; it is started again from
+   the best valid evaluation while that improves and iterations remain.
 3. **Feasibility steps.** When no reference evaluation is valid yet, up to
    ``restoration_steps`` Gauss-Newton steps from the differentiable evaluation nearest to
    validity (graded value): the least-norm change of the scaled genes that brings every
@@ -236,6 +237,40 @@ class _ReferencePoints:
         )
 
 
+def _best_start(points: _ReferencePoints) -> tuple[float, np.ndarray]:
+    """The best valid evaluation (eq. 22), else the one nearest to validity (graded value)."""
+    ranking = np.where(np.isfinite(points.values), points.values, points.graded)
+    best = int(np.argmin(ranking))
+    return float(points.values[best]), points.scaled[best]
+
+
+def _local_phase(points: _ReferencePoints, settings: CertifySettings) -> None:
+    """SLSQP (module docstring, step 2), started again from the best valid evaluation while
+    a run ends with a better one and iterations of ``max_iterations`` remain: SLSQP often
+    stops early, where a step met a point without gradients or its merit function stalled."""
+    remaining = settings.max_iterations
+    best, start = _best_start(points)
+    while remaining > 0:
+        length = float(np.linalg.norm(points.objective_gradient(start)))
+        scale = FIRST_STEP / length if length > 0 else 1.0
+        run = minimize(
+            lambda u, scale=scale: scale * points.objective(u),
+            start,
+            jac=lambda u, scale=scale: scale * points.objective_gradient(u),
+            method="SLSQP",
+            bounds=[(0.0, 1.0)] * len(start),
+            constraints=[
+                {"type": "ineq", "fun": points.constraints, "jac": points.constraint_gradients}
+            ],
+            options={"maxiter": remaining, "ftol": scale * settings.tolerance},
+        )
+        remaining -= max(int(run.nit), 1)
+        previous = best
+        best, start = _best_start(points)
+        if not best < previous - settings.tolerance:
+            return
+
+
 def _restore(points: _ReferencePoints, steps: int) -> None:
     """Feasibility steps (module docstring, step 3) until a reference evaluation is valid."""
     if not points.differentiable:
@@ -283,25 +318,7 @@ def certify(
     for u in scaled:
         points(u)
     if settings.max_iterations > 0 and points.rows:
-        ranking = np.where(np.isfinite(points.values), points.values, points.graded)
-        start = points.scaled[int(np.argmin(ranking))]
-        length = float(np.linalg.norm(points.objective_gradient(start)))
-        scale = FIRST_STEP / length if length > 0 else 1.0
-        minimize(
-            lambda u: scale * points.objective(u),
-            start,
-            jac=lambda u: scale * points.objective_gradient(u),
-            method="SLSQP",
-            bounds=[(0.0, 1.0)] * len(candidates[0]),
-            constraints=[
-                {
-                    "type": "ineq",
-                    "fun": points.constraints,
-                    "jac": points.constraint_gradients,
-                }
-            ],
-            options={"maxiter": settings.max_iterations, "ftol": scale * settings.tolerance},
-        )
+        _local_phase(points, settings)
     if not points.any_valid:
         _restore(points, settings.restoration_steps)
     genes, fitness = np.array(points.rows), np.array(points.values, dtype=float)
