@@ -17,6 +17,8 @@ from pathlib import Path
 STUDY = "snakemake -c2 (config/config.yaml)"
 TIMBER = "snakemake -c2 --configfile config/timber.yaml"
 SEEDS = "snakemake -c2 --configfile config/seeds.yaml"
+NEW_TARGETS = "snakemake -c2 --configfile config/new-targets.yaml"
+NEW_TARGETS_4X = "snakemake -c2 --configfile config/new-targets.yaml config/budget-4x.yaml"
 
 
 @dataclass(frozen=True)
@@ -321,6 +323,9 @@ SOURCES = {
     "optimizers": Source(
         "results/benchmarks/optimizers/optimizers.md", "python benchmarks/optimizers.py"
     ),
+    "timber_runs": Source("results/tables/summary.csv", TIMBER, _summary_runs),
+    "new_targets": Source("results/tables/summary.csv", NEW_TARGETS, _summary_runs),
+    "new_targets_4x": Source("results/tables/summary.csv", NEW_TARGETS_4X, _summary_runs),
     "timber_cutlist_hemisphere": Source(
         "results/build/hemisphere-lath_10_cmaes_s0/cutlist.md", TIMBER, _cut_list_rods
     ),
