@@ -17,8 +17,8 @@ from pathlib import Path
 STUDY = "snakemake -c2 (config/config.yaml)"
 TIMBER = "snakemake -c2 --configfile config/timber.yaml"
 SEEDS = "snakemake -c2 --configfile config/seeds.yaml"
-NEW_TARGETS = "snakemake -c2 --configfile config/new-targets.yaml"
-NEW_TARGETS_4X = "snakemake -c2 --configfile config/new-targets.yaml config/budget-4x.yaml"
+NEW_TARGETS = "snakemake -c1 --configfile config/new-targets.yaml"
+NEW_TARGETS_4X = "snakemake -c1 --configfile config/new-targets.yaml config/budget-4x.yaml"
 
 
 @dataclass(frozen=True)
