@@ -284,9 +284,10 @@ def _restore(points: _ReferencePoints, steps: int) -> None:
             return  # the constraints hold: what fails is not differentiable here
         step = np.linalg.lstsq(jacobian[short], margin - c[short], rcond=None)[0]
         trial = np.clip(u + scale * step, 0.0, 1.0)
-        differentiable = len(points.differentiable)
+        differentiable, simulated = len(points.differentiable), points.n_simulations
         points(trial)
-        logger.info("feasibility step (margin %g, x %g): %s", margin, scale, points.reasons[-1])
+        outcome = points.reasons[-1] if points.n_simulations > simulated else "not simulated"
+        logger.info("feasibility step (margin %g, x %g): %s", margin, scale, outcome)
         if points.any_valid:
             return
         if len(points.differentiable) > differentiable and points.differentiable[-1][0] < graded:

@@ -196,29 +196,30 @@ def start_design(config: Mapping, run: Run) -> Run | None:
     return Run(start["design_of"], run.rods, run.optimizer, run.seed)
 
 
-def _check_start_design(key: str, config: Mapping, run: Run) -> None:
-    """ConfigError unless the target a run starts from is run with the same rods and every
-    optimizer of the run, has genes of the same kind, and starts from no design itself."""
-    other = search(config, run.target, run.rods)["start"]["design_of"]
-    if other == run.target or other not in selected_targets(config):
+def _check_start_design(key: str, config: Mapping, name: str, rods: int) -> None:
+    """ConfigError unless the target that target ``name`` with ``rods`` rods starts from is
+    run with those rods and every optimizer of ``name``, has genes of the same kind, and
+    starts from no design itself."""
+    other = search(config, name, rods)["start"]["design_of"]
+    if other == name or other not in selected_targets(config):
         raise ConfigError(
             f"config key {key}: {other!r} must be another target of the study "
             f"(run: {', '.join(selected_targets(config))})"
         )
     spec = config["targets"][other]
-    missing = sorted(set(optimizers(config, run.target)) - set(optimizers(config, other)))
-    if run.rods not in spec["rods"] or missing:
+    missing = sorted(set(optimizers(config, name)) - set(optimizers(config, other)))
+    if rods not in spec["rods"] or missing:
         raise ConfigError(
-            f"config key {key}: target {other!r} must be designed with {run.rods} rods and "
-            f"optimizers {optimizers(config, run.target)}; it has rods {spec['rods']} and "
+            f"config key {key}: target {other!r} must be designed with {rods} rods and "
+            f"optimizers {optimizers(config, name)}; it has rods {spec['rods']} and "
             f"optimizers {optimizers(config, other)}"
         )
-    if target(config, other).symmetric != target(config, run.target).symmetric:
+    if target(config, other).symmetric != target(config, name).symmetric:
         raise ConfigError(
-            f"config key {key}: target {other!r} has other genes than {run.target!r} (one "
+            f"config key {key}: target {other!r} has other genes than {name!r} (one "
             f"circular boundary, the other elliptic), so its design cannot start the search"
         )
-    if isinstance(search(config, other, run.rods)["start"], Mapping):
+    if isinstance(search(config, other, rods)["start"], Mapping):
         raise ConfigError(
             f"config key {key}: target {other!r} starts from a design itself; start from "
             f"a target that starts from 'initial' or 'paper'"
@@ -266,7 +267,7 @@ def check_config(config: Mapping) -> None:
             fitness = _checked(f"{where}.fitness", fitness_settings, s)
             _check_rod_carries_target(f"{where}.fitness.rod", fitness, target(config, name))
             if isinstance(s["start"], Mapping):
-                _check_start_design(f"{where}.start.design_of", config, Run(name, rods, "", 0))
+                _check_start_design(f"{where}.start.design_of", config, name, rods)
             else:
                 _checked(
                     f"{where}.start",
