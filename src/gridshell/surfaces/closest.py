@@ -14,6 +14,7 @@ import numpy as np
 import sympy
 from scipy.spatial import cKDTree
 
+from gridshell.surfaces.chart_newton import RIM_BAND, chart_newton, scalar_source
 from gridshell.surfaces.formula import HeightFormula, X, Y, lambdify_stack
 
 _SEED_GRID = 61  # seed sample for closest points: grid points per axis
@@ -21,19 +22,9 @@ _SEED_GRID = 61  # seed sample for closest points: grid points per axis
 # curvature is seeded from the surface point straight below or above it (half the smallest
 # radius of curvature: its closest point is then within one radius of that point)
 _NEAR_CURVATURE = 0.5
-_NEWTON_STEPS = 50
-_LINE_SEARCH_HALVINGS = 30
 _BISECTIONS = 100
 _SECULAR_NEWTON_STEPS = 30
 _ROUND_OFF = 2.0**-50  # relative step below which a Newton iterate has settled
-# The chart's radial derivative vanishes at the rim (a fold), so Newton converges only linearly
-# on points whose closest point is the rim; within this band of sigma = 1 (radial distance
-# ~ a * _RIM_BAND**2 / 2 from the rim) an outward step hands them to the exact rim candidate.
-_RIM_BAND = 1e-3
-# A Newton step (in chart units) below this is at the energy's round-off resolution: taken in
-# full without a line search, and the point's last (the next would be about its square).
-_SETTLED = 1e-8
-_BOUNDARY_FRACTION = 0.1  # Newton iterates keep this share of their distance to the rim
 
 
 def _sq_ratio(num: np.ndarray, den: np.ndarray) -> np.ndarray:
@@ -240,8 +231,10 @@ class ChartProjector:
         ]
         self._height, self._a, self._b = height, a, b
         self._slope = surface.f_x, surface.f_y
-        self._position = lambdify_stack(position, (xi, eta))
         self._jet = lambdify_stack(position + first + second, (xi, eta))
+        self._newton = chart_newton(
+            scalar_source(position, (xi, eta)), scalar_source(position + first + second, (xi, eta))
+        )
         g1, g2 = np.meshgrid(*(2 * [np.linspace(-1.0, 1.0, _SEED_GRID)]))
         keep = g1**2 + g2**2 < 1.0  # the rim itself has its own exact candidate
         self._seeds = np.column_stack([g1[keep], g2[keep]])
@@ -266,7 +259,7 @@ class ChartProjector:
         v = np.where(steep, y, y + dy) / self._b
         rho = np.hypot(u, v)
         # the chart point over (x, y): σ (2 − σ) = ρ², kept off the rim fold
-        sigma = np.minimum(1.0 - np.sqrt(np.maximum(1.0 - rho**2, 0.0)), 1.0 - _RIM_BAND)
+        sigma = np.minimum(1.0 - np.sqrt(np.maximum(1.0 - rho**2, 0.0)), 1.0 - RIM_BAND)
         with np.errstate(invalid="ignore", divide="ignore"):
             scale = np.where(rho > 0, np.sqrt(sigma) / rho, 0.0)
         xi, eta = u * scale, v * scale
@@ -280,70 +273,19 @@ class ChartProjector:
 
         Rows where ``settled`` is True (points whose closest point is already known, such as
         points on the rim) are not searched and come back NaN. A point stops once its Newton
-        step is below ``_SETTLED`` (taken in full): Newton converges quadratically there, so
+        step is below ``SETTLED`` (taken in full): Newton converges quadratically there, so
         another step would move it by about the square of that, far below round-off of the
-        distance (which is stationary at the minimiser).
+        distance (which is stationary at the minimiser). The iteration is compiled
+        (:mod:`gridshell.surfaces.chart_newton`).
         """
         todo = np.arange(len(p)) if settled is None else np.flatnonzero(~settled)
         xi, eta = np.full(len(p), np.nan), np.full(len(p), np.nan)
-        xi[todo], eta[todo] = self._seed(p[todo])
-        e = np.full(len(p), np.nan)
-        e[todo] = self._energy(p[todo], xi[todo], eta[todo])
-        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-            for _ in range(_NEWTON_STEPS):
-                w1, w2, q = xi[todo], eta[todo], p[todo]
-                d1, d2 = self._newton_step(q, w1, w2)
-                # Near the rim with a step leaving the disk: the rim candidate decides.
-                outward = (w1**2 + w2**2 >= 1.0 - _RIM_BAND) & (w1 * d1 + w2 * d2 > 0)
-                keep = (np.hypot(d1, d2) > 1e-14) & ~outward
-                todo, w1, w2, d1, d2, q = (v[keep] for v in (todo, w1, w2, d1, d2, q))
-                if todo.size == 0:
-                    break
-                w1, w2, en, descended = self._line_search(q, w1, w2, e[todo], d1, d2)
-                xi[todo[descended]], eta[todo[descended]] = w1[descended], w2[descended]
-                e[todo[descended]] = en[descended]
-                # the others converged: no descent left, or a step below _SETTLED was taken
-                todo = todo[descended & (np.hypot(d1, d2) >= _SETTLED)]
-                if todo.size == 0:
-                    break
+        seed_xi, seed_eta = self._seed(p[todo])
+        self._newton(np.ascontiguousarray(p[todo], dtype=float), seed_xi, seed_eta)
+        xi[todo], eta[todo] = seed_xi, seed_eta
         m = np.sqrt(2.0 - xi**2 - eta**2)
         x, y = self._a * xi * m, self._b * eta * m
         return np.column_stack([x, y, self._height(x, y)])
-
-    def _energy(self, p, xi, eta) -> np.ndarray:
-        return np.sum((self._position(xi, eta) - p.T) ** 2, axis=0)
-
-    def _newton_step(self, p, xi, eta) -> tuple[np.ndarray, np.ndarray]:
-        """Newton (or Gauss-Newton) step for ½|X(ξ, η) − p|²."""
-        jet = self._jet(xi, eta)
-        r = jet[0:3] - p.T
-        d1, d2 = jet[3:6], jet[6:9]
-        g1, g2 = np.sum(r * d1, axis=0), np.sum(r * d2, axis=0)
-        j11, j12, j22 = np.sum(d1 * d1, axis=0), np.sum(d1 * d2, axis=0), np.sum(d2 * d2, axis=0)
-        h11 = j11 + np.sum(r * jet[9:12], axis=0)
-        h12 = j12 + np.sum(r * jet[12:15], axis=0)
-        h22 = j22 + np.sum(r * jet[15:18], axis=0)
-        definite = (h11 > 0) & (h11 * h22 - h12**2 > 1e-12 * h11 * h22)
-        h11, h12, h22 = (np.where(definite, h, j) for h, j in ((h11, j11), (h12, j12), (h22, j22)))
-        det = h11 * h22 - h12**2
-        return -(h22 * g1 - h12 * g2) / det, -(h11 * g2 - h12 * g1) / det
-
-    def _line_search(self, p, xi, eta, e, dxi, deta):
-        """Backtracking along (dξ, dη), inside the disk, until the energy drops.
-
-        Steps below the energy's round-off resolution (``_SETTLED``) are
-        taken in full.  Returns the new (ξ, η), its energy and where it was accepted.
-        """
-        trusted = np.hypot(dxi, deta) < _SETTLED
-        alpha = _step_limit(xi, eta, dxi, deta)
-        for _ in range(_LINE_SEARCH_HALVINGS):
-            xn, yn = xi + alpha * dxi, eta + alpha * deta
-            en = self._energy(p, xn, yn)
-            worse = ~trusted & ~(en < e)
-            if not worse.any():
-                break
-            alpha = np.where(worse, 0.5 * alpha, alpha)
-        return xn, yn, en, trusted | (en < e)
 
 
 def _largest_curvature(jet: np.ndarray) -> np.ndarray:
@@ -359,17 +301,3 @@ def _largest_curvature(jet: np.ndarray) -> np.ndarray:
     mean = (E * N + G * L - 2.0 * F * M) / (2.0 * det)
     gauss = (L * N - M**2) / det
     return np.abs(mean) + np.sqrt(np.maximum(mean**2 - gauss, 0.0))
-
-
-def _step_limit(xi, eta, dxi, deta) -> np.ndarray:
-    """Largest α <= 1 keeping 1 − |w + α d|² >= τ (1 − |w|²), w = (ξ, η).
-
-    A fraction-to-the-boundary rule (τ = _BOUNDARY_FRACTION): iterates
-    approach the rim of the unit disk at most tenfold per step.
-    """
-    shrink = (1.0 - _BOUNDARY_FRACTION) * np.maximum(1.0 - xi**2 - eta**2, 0.0)
-    A = dxi**2 + deta**2
-    B = 2.0 * (xi * dxi + eta * deta)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        root = 2.0 * shrink / (B + np.sqrt(B**2 + 4.0 * A * shrink))
-    return np.where(np.isfinite(root), np.minimum(root, 1.0), 1.0)
