@@ -99,7 +99,12 @@ def station_positions(network: RodNetwork, positions: np.ndarray, stations: Stat
 def rod_knots(network: RodNetwork) -> list[np.ndarray]:
     """Per rod, the rest arc length of its nodes from its first end (m): the interpolation
     knots. A merged end's crossing node, prescribed at the rod end's final position, stands for
-    the rod end, so its knot sits at the end."""
+    the rod end, so its knot sits at the end. Found once per network (every shape fit asks);
+    the arrays are read-only."""
+    return list(network.derived("rod_knots", _rod_knots))
+
+
+def _rod_knots(network: RodNetwork) -> tuple[np.ndarray, ...]:
     lengths = rod_lengths(network)
     knots = []
     for r, rod in enumerate(network.rods):
@@ -108,5 +113,6 @@ def rod_knots(network: RodNetwork) -> list[np.ndarray]:
         s[0], s[-1] = 0.0, lengths[r]
         if np.any(np.diff(s) <= 0):
             raise ValueError(f"nodes of rod {r} are not ordered along its rest line")
+        s.flags.writeable = False
         knots.append(s)
-    return knots
+    return tuple(knots)
