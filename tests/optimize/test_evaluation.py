@@ -99,9 +99,10 @@ def test_a_rod_loop_fails_the_shape_checks_graded_by_its_excess():
     loop = evaluation.check_result(_shape(0.0, 0.005, 0.075), settings)
     assert loop.fitness == np.inf
     assert loop.reason == "rod loop: a station 7.5 % of R_eq from the target (bound 5 %)"
-    assert loop.graded == pytest.approx(0.01 + 0.5)  # 7.5 / 5 - 1
+    w = settings.shape_penalty_weight
+    assert loop.graded == pytest.approx(0.01 + w * 0.5)  # 7.5 / 5 - 1
     both = evaluation.check_result(_shape(0.0, 0.02, 0.075), settings)
-    assert both.graded == pytest.approx(0.01 + 1.5) and "strain 0.02" in both.reason
+    assert both.graded == pytest.approx(0.01 + w * 1.5) and "strain 0.02" in both.reason
     admitted = evaluation.check_result(
         _shape(0.0, 0.005, 0.075), replace(settings, reject_loops=False)
     )
@@ -110,26 +111,27 @@ def test_a_rod_loop_fails_the_shape_checks_graded_by_its_excess():
 
 def test_ground_and_strain_violations_share_one_graded_measure():
     settings = FitnessSettings()  # strain limit 1 %
+    w = settings.shape_penalty_weight
     below = evaluation.check_result(_shape(-0.005, 0.005), settings)
     assert below.reason.startswith("GC7") and "strain" not in below.reason
     assert below.fitness == np.inf
-    assert below.graded == pytest.approx(0.01 + 1.0)  # 5 mm = 1 % of R_eq: m = 1
+    assert below.graded == pytest.approx(0.01 + w * 1.0)  # 5 mm = 1 % of R_eq: m = 1
     both = evaluation.check_result(_shape(-0.005, 0.02), settings)
     assert "GC7" in both.reason and "strain 0.02" in both.reason
-    assert both.graded == pytest.approx(0.01 + 2.0)  # m = 1 + (2 - 1)
+    assert both.graded == pytest.approx(0.01 + w * 2.0)  # m = 1 + (2 - 1)
     deeper = evaluation.check_result(_shape(-0.05, 0.005), settings)
     assert below.graded < both.graded < deeper.graded < STAGE_PENALTY["stability"]
     assert evaluation.check_result(_shape(0.0, 0.005), settings).reason == evaluation.OK
 
 
 def test_a_shape_just_over_the_limit_ranks_next_to_its_feasible_neighbours():
-    """Exact penalty: eq. (22) plus the excess, so a design straining 1.001 % ranks between
+    """Exact penalty: eq. (22) plus the weighted excess, so a design straining 1.001 % ranks between
     feasible designs (not behind all of them); a far worse shape is capped below the other
     stages' bands, and the penalty grows with the excess throughout."""
     settings = FitnessSettings()
     just_over = evaluation.check_result(_shape(0.0, 0.01001), settings)
     assert just_over.fitness == np.inf and just_over.reason.startswith("strain 0.01001")
-    assert just_over.graded == pytest.approx(0.01 + 0.001)
+    assert just_over.graded == pytest.approx(0.01 + settings.shape_penalty_weight * 0.001)
     assert 0.01 < just_over.graded < 0.02
     strains = np.linspace(0.0101, 2.0, 200)
     graded = [evaluation.check_result(_shape(0.0, e), settings).graded for e in strains]
@@ -236,9 +238,9 @@ def test_utilisation_above_its_limit_is_a_shape_violation():
     fitness, reasons, _ = strict.evaluate(TABLE2.genes)
     assert fitness[0] == np.inf and reasons[0].startswith(f"utilisation {u:.4g} above the limit 1")
     assert "bending" in reasons[0]
-    graded = strict.graded_fitness(TABLE2.genes)[0]
+    graded, w = strict.graded_fitness(TABLE2.genes)[0], FitnessSettings.shape_penalty_weight
     assert graded == pytest.approx(
-        min(simulate(TABLE2, rated).fit.fitness + u - 1, 10 + (u - 1) / u)
+        min(simulate(TABLE2, rated).fit.fitness + w * (u - 1), 10 + (u - 1) / u)
     )
     loose = FitnessEvaluator(
         TABLE2.target, 5, FitnessSettings(simulation=rated, utilisation_limit=5.0)

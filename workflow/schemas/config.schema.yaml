@@ -202,7 +202,7 @@ properties:
           final_angle_reading: {type: string, enum: [polar, parametric], default: polar, description: "reading of the final angles on an elliptic boundary"}
           graded: {type: ["boolean", "null"], default: null, description: "tell the optimizer graded finite penalties (true) or +inf (false) for infeasible designs; null: graded for CMA-ES, +inf for the GA as in the paper"}
           reject_loops: {type: ["boolean", "null"], default: null, description: "a rod loop (a station farther than 5 % of R_eq from the target) fails the search's checks; null: for CMA-ES, not for the GA, whose initial chromosome has loops; the reference checks and the certification always reject them"}
-          shape_penalty_weight: {type: number, exclusiveMinimum: 0, default: 1.0, description: "graded value of a simulated shape over the strain limit or below the ground: eq. (22) + weight * excess (gridshell.optimize.evaluation)"}
+          shape_penalty_weight: {type: number, exclusiveMinimum: 0, default: 0.1, description: "graded value of a simulated shape over the strain limit, below the ground or with a rod loop: eq. (22) + weight * excess (gridshell.optimize.evaluation)"}
           nodes_per_cell: {type: integer, minimum: 1, default: 4, description: "rod edges per grid cell during the search"}
           radius_bounds:
             description: "bounds of the radius genes R_* (m)"

@@ -51,8 +51,14 @@ which strains beyond the limit, most samples also sink below the ground).
   strain limit (the semi-ellipsoid's best designs do), and a band behind every feasible design
   works like a death penalty there: half of CMA-ES's samples near the optimum look infinitely
   bad. The weight trades that against time spent outside the limit: a design whose eq. (22)
-  gains more than ``w`` per unit of excess ranks ahead of feasible ones. The cap keeps badly
-  failed shapes ahead of simulation failures.
+  gains more than ``w`` per unit of excess ranks ahead of feasible ones. The default 0.1 keeps
+  eq. (22) in charge of the shape: a rod loop 1 % of R_eq beyond its bound (``m = 0.2``) costs
+  0.02, a few times eq. (22) of a good design (0.004-0.01 on the paper's targets). With a
+  weight of 1 the excess outweighs eq. (22) a hundredfold, the graded value of a looping shape
+  is in effect its largest station distance, and the local minima of that min-max held whole
+  searches outside the feasible region (the 22-rod Gaussian at 13-23 % of R_eq, seeds 0, 1
+  and 3; the 10-rod hemisphere, seed 3, at 6.2 %). The cap keeps badly failed shapes ahead of
+  simulation failures.
 
 The history always stores ``+inf`` for infeasible designs, and the best design of a run is the
 best feasible one, whatever the optimiser was told.
@@ -134,7 +140,7 @@ class FitnessSettings:
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     final_angle_reading: FinalAngleReading = "polar"
     graded: bool | None = None
-    shape_penalty_weight: float = 1.0
+    shape_penalty_weight: float = 0.1
     measure: FitnessMeasure = "node"
     utilisation_limit: float | None = None
     reject_loops: bool | None = None
