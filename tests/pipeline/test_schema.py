@@ -150,7 +150,13 @@ SECTIONS = [
 IDS = [s.key for s in SECTIONS]
 
 #: ``search`` keys that are arguments of run_design rather than settings fields.
-RUN_ARGUMENTS = {"refine": "refine", "certify": "certify", "threads": "workers", "start": "start"}
+RUN_ARGUMENTS = {
+    "refine": "refine",
+    "certify": "certify",
+    "threads": "workers",
+    "start": "start",
+    "local_start_iterations": "local_start_iterations",
+}
 #: Run arguments whose config value the pipeline turns into another type, and how.
 RUN_ARGUMENT_CONVERSIONS = {
     "start": ({"object"}, {"array"}, "{design_of: NAME} is read as that design's chromosome"),
@@ -158,6 +164,8 @@ RUN_ARGUMENT_CONVERSIONS = {
 RUN_STUDY_DEFAULTS = {
     "certify": "the study certifies every design at the reference resolution; run_design only "
     "when asked",
+    "local_start_iterations": "the study starts every search from SLSQP's local optimum at the "
+    "search resolution; run_design, like the paper, from the start chromosome itself",
 }
 
 JSON_TYPES = {

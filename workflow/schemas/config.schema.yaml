@@ -91,6 +91,7 @@ definitions:
       refine: {type: boolean}
       certify: {type: boolean}
       start: {$ref: "#/definitions/start"}
+      local_start_iterations: {type: integer, minimum: 0}
       threads: {type: integer, minimum: 1}
       fitness:
         type: object
@@ -186,6 +187,14 @@ properties:
       start:
         $ref: "#/definitions/start"
         default: initial
+      local_start_iterations:
+        description: >
+          SLSQP iterations at the search resolution from the start chromosome, with the exact
+          gradients of the equilibrium, before the optimizer; it starts from the best valid
+          design found (gridshell.optimize.local). 0: none, the paper's method.
+        type: integer
+        minimum: 0
+        default: 40
       threads:
         description: Cores (simulation worker processes) per inverse-design job.
         type: integer

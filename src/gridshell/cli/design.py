@@ -11,6 +11,7 @@ from gridshell.cli.options import (
     add_nodes_per_cell,
     add_rod_options,
     add_target_options,
+    non_negative_int,
     positive_int,
     rod_from_args,
     target_from_args,
@@ -85,6 +86,7 @@ def cmd_design(args) -> int:
         fitness_settings=fitness,
         progress=lambda report: print(progress_line(report), flush=True),
         overwrite=args.overwrite,
+        local_start_iterations=args.local_start,
     )
     print("\n".join(design_summary(outcome)))
     return 0
@@ -138,6 +140,15 @@ def add_design(subparsers) -> None:
         action="store_true",
         help="refine the best design by least squares on node-to-surface distances",
     )
+    p.add_argument(
+        "--local-start",
+        type=non_negative_int,
+        metavar="N",
+        default=0,
+        help="SLSQP iterations at the search resolution from the start chromosome before the "
+        "search, which then starts from its best valid design (default %(default)s: none; "
+        "the pipeline's default config runs 40)",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed (default %(default)s)")
     p.add_argument(
         "--workers",
@@ -156,7 +167,7 @@ def add_design(subparsers) -> None:
         type=float,
         metavar="W",
         default=FitnessSettings.shape_penalty_weight,
-        help="CMA-ES: a shape over the strain limit or below the ground scores "
+        help="CMA-ES: a shape over the strain limit, below the ground or with a rod loop scores "
         "eq. (22) + W * excess (default %(default)s)",
     )
     p.add_argument(

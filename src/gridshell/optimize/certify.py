@@ -11,19 +11,11 @@ continuation, finished at the reference resolution, :mod:`gridshell.simulation.n
    passes: eq. (22) of its feasible designs, or graded values when it found none) are
    evaluated at the reference resolution with every check of the search (Fig. 8: GC1-GC7,
    reachability, converged, stable, strain limit).
-2. **Local phase.** SLSQP (scipy) from the best valid candidate (or, when none is valid, the
-   one nearest to validity by the graded value of :mod:`gridshell.optimize.evaluation`), on
-   the genes scaled to their bounds (and the objective scaled so that its first step is
-   ``FIRST_STEP`` long): it minimises the search's eq. (22) measure subject to the
-   KS aggregate of the axial strains <= the strain limit (a smooth upper bound of the largest
-   strain, :func:`gridshell.simulation.strain_ks`), the KS aggregate of the stations'
-   distances to the target <= the rod-loop bound and the lowest free node >= 0 (GC7), all
-   with the exact gradients of the equilibrium (:mod:`gridshell.simulation.outputs`). Each
-   point is a fresh reference simulation, the same protocol the final re-simulation repeats.
-   A point where the gradients do not exist (GC1-GC6 or reachability fail, no stable
-   equilibrium, a topology change of the network) scores ten times the last objective, so the
-   line search steps back from it. SLSQP often stops early there; it is started again from
-   the best valid evaluation while that improves and iterations remain.
+2. **Local phase.** SLSQP (scipy, :func:`gridshell.optimize.local.slsqp`) from the best valid
+   candidate (or, when none is valid, the one nearest to validity by the graded value of
+   :mod:`gridshell.optimize.evaluation`): eq. (22) subject to the strain limit, the rod-loop
+   bound and GC7, all with the exact gradients of the equilibrium. Each point is a fresh
+   reference simulation, the same protocol the final re-simulation repeats.
 3. **Feasibility steps.** When no reference evaluation is valid yet, up to
    ``restoration_steps`` Gauss-Newton steps from the differentiable evaluation nearest to
    validity (graded value): the least-norm change of the scaled genes that brings every
@@ -47,34 +39,13 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import minimize
 
-from gridshell.design.design import Design
-from gridshell.design.layout_derivatives import TopologyChangeError
-from gridshell.optimize.evaluation import (
-    OK,
-    FitnessSettings,
-    check_design,
-    check_result,
-)
-from gridshell.simulation import (
-    SimulationSettings,
-    equilibrium_sensitivity,
-    output_gradients,
-    simulate,
-)
+from gridshell.optimize.evaluation import OK, FitnessSettings
+from gridshell.optimize.local import DesignPoints, slsqp
+from gridshell.simulation import SimulationSettings
 
 logger = logging.getLogger(__name__)
 
-
-#: Height (m) that counts as one unit of the GC7 constraint (SLSQP wants scaled constraints).
-GROUND_SCALE = 0.01
-
-#: Length of SLSQP's first step in scaled genes. Its first quasi-Newton matrix is the identity,
-#: so the objective is scaled to make its gradient this long at the start; unscaled, eq. (22)'s
-#: gradient (of order 1-10 per gene range) sends the first step to the bounds, far from the
-#: start, and the line search seldom finds its way back.
-FIRST_STEP = 0.1
 
 #: First target of a feasibility step, in units of each scaled constraint (strain: of the
 #: limit; rod loop: of its bound; GC7: of ``GROUND_SCALE``).
@@ -149,129 +120,7 @@ def distinct_best(genes: np.ndarray, fitness: np.ndarray, k: int) -> np.ndarray:
     return np.array(chosen)
 
 
-class _ReferencePoints:
-    """Reference simulations of scaled genes ``u`` (cached), with the measure, its constraints
-    and their gradients for SLSQP; every simulated point is recorded (genes, fitness or +inf,
-    reason, graded value). A design that fails GC1-GC6 or reachability is not
-    simulated and not recorded."""
-
-    def __init__(self, target, n: int, settings: FitnessSettings, lower, upper):
-        self.target, self.n, self.settings = target, n, settings
-        self.lower, self.span = lower, upper - lower
-        self.cache: dict[bytes, tuple | None] = {}
-        self.rows: list[np.ndarray] = []
-        self.scaled: list[np.ndarray] = []  # the scaled genes u of each row
-        self.values: list[float] = []
-        self.reasons: list[str] = []
-        self.graded: list[float] = []
-        self.differentiable: list[tuple[float, np.ndarray]] = []  # (graded value, u)
-        self.last = 1.0
-        self.n_simulations = 0
-
-    def __call__(self, u: np.ndarray):
-        key = np.asarray(u, dtype=float).tobytes()
-        if key not in self.cache:
-            self.cache[key] = self._evaluate(np.asarray(u, dtype=float))
-        return self.cache[key]
-
-    def _evaluate(self, u: np.ndarray):
-        genes = self.lower + np.clip(u, 0.0, 1.0) * self.span
-        design = Design(self.target, self.n, genes, self.settings.final_angle_reading)
-        if check_design(design, self.settings) is not None:
-            return None  # GC1-GC6 or reachability: no simulation
-        result = simulate(design, self.settings.simulation)
-        self.n_simulations += 1
-        verdict = check_result(result, self.settings)
-        self.rows.append(genes)
-        self.scaled.append(u)
-        self.values.append(verdict.fitness)
-        self.reasons.append(verdict.reason)
-        self.graded.append(verdict.graded)
-        if not (result.converged and result.stability.stable):
-            return None
-        try:
-            gradients = output_gradients(
-                equilibrium_sensitivity(design, self.settings.simulation, result), self.target
-            )
-        except (TopologyChangeError, ValueError) as exc:
-            logger.debug("no sensitivities at a reference point: %s", exc)
-            return None
-        self.differentiable.append((verdict.graded, u))
-        return gradients
-
-    @property
-    def any_valid(self) -> bool:
-        return bool(np.isfinite(self.values).any())
-
-    def objective(self, u):
-        g = self(u)
-        if g is None:
-            return 10.0 * self.last
-        station = self.settings.measure == "station"
-        self.last = g.station_fitness if station else g.fitness
-        return self.last
-
-    def objective_gradient(self, u):
-        g = self(u)
-        if g is None:
-            return np.zeros_like(u)
-        station = self.settings.measure == "station"
-        return (g.d_station_fitness if station else g.d_fitness) * self.span
-
-    def constraints(self, u):
-        g, limit = self(u), self.settings.strain_limit
-        if g is None:
-            return -np.ones(3)
-        return np.array([(limit - g.strain_ks) / limit, 1.0 - g.loop_ks, g.z_min / GROUND_SCALE])
-
-    def constraint_gradients(self, u):
-        g, limit = self(u), self.settings.strain_limit
-        if g is None:
-            return np.zeros((3, len(u)))
-        return np.array(
-            [
-                -g.d_strain_ks * self.span / limit,
-                -g.d_loop_ks * self.span,
-                g.d_z_min * self.span / GROUND_SCALE,
-            ]
-        )
-
-
-def _best_start(points: _ReferencePoints) -> tuple[float, np.ndarray]:
-    """The best valid evaluation (eq. 22), else the one nearest to validity (graded value)."""
-    ranking = np.where(np.isfinite(points.values), points.values, points.graded)
-    best = int(np.argmin(ranking))
-    return float(points.values[best]), points.scaled[best]
-
-
-def _local_phase(points: _ReferencePoints, settings: CertifySettings) -> None:
-    """SLSQP (module docstring, step 2), started again from the best valid evaluation while
-    a run ends with a better one and iterations of ``max_iterations`` remain: SLSQP often
-    stops early, where a step met a point without gradients or its merit function stalled."""
-    remaining = settings.max_iterations
-    best, start = _best_start(points)
-    while remaining > 0:
-        length = float(np.linalg.norm(points.objective_gradient(start)))
-        scale = FIRST_STEP / length if length > 0 else 1.0
-        run = minimize(
-            lambda u, scale=scale: scale * points.objective(u),
-            start,
-            jac=lambda u, scale=scale: scale * points.objective_gradient(u),
-            method="SLSQP",
-            bounds=[(0.0, 1.0)] * len(start),
-            constraints=[
-                {"type": "ineq", "fun": points.constraints, "jac": points.constraint_gradients}
-            ],
-            options={"maxiter": remaining, "ftol": scale * settings.tolerance},
-        )
-        remaining -= max(int(run.nit), 1)
-        previous = best
-        best, start = _best_start(points)
-        if not best < previous - settings.tolerance:
-            return
-
-
-def _restore(points: _ReferencePoints, steps: int) -> None:
+def _restore(points: DesignPoints, steps: int) -> None:
     """Feasibility steps (module docstring, step 3) until a reference evaluation is valid."""
     if not points.differentiable:
         return
@@ -314,12 +163,12 @@ def certify(
     if len(candidates) == 0:
         raise ValueError("certify needs at least one feasible design of the search")
     started = time.perf_counter()
-    points = _ReferencePoints(target, n, reference, lower, upper)
+    points = DesignPoints(target, n, reference, lower, upper)
     scaled = (candidates - lower) / (upper - lower)
     for u in scaled:
         points(u)
     if settings.max_iterations > 0 and points.rows:
-        _local_phase(points, settings)
+        slsqp(points, settings.max_iterations, settings.tolerance)
     if not points.any_valid:
         _restore(points, settings.restoration_steps)
     genes, fitness = np.array(points.rows), np.array(points.values, dtype=float)

@@ -236,10 +236,12 @@ def final_variables(
     n_simulations: int,
     refinement=None,
     certification=None,
+    local_start=None,
 ) -> dict:
     """Variables describing the end of a run (``refinement``: a
     :class:`~gridshell.optimize.refine.RefineOutcome` or None; ``certification``: a
-    :class:`~gridshell.optimize.certify.CertifyOutcome` or None)."""
+    :class:`~gridshell.optimize.certify.CertifyOutcome` or None; ``local_start``: a
+    :class:`~gridshell.optimize.local.LocalStart` or None)."""
     units = fitness_units(target_kind)
     gene_kw = {"gene_units": " ".join(gene_units(gene_names))}
     out = {
@@ -307,7 +309,27 @@ def final_variables(
         }
     if certification is not None:
         out |= _certification_variables(certification, units, gene_kw)
+    if local_start is not None:
+        out |= _local_start_variables(local_start, units, gene_kw)
     return out
+
+
+def _local_start_variables(s, units: str, gene_kw: dict) -> dict:
+    """The design the search started from after SLSQP at the search resolution, and its cost."""
+    return {
+        "local_start_genes": cf_variable(
+            "gene", s.genes, "mixed", "chromosome the search started from", **gene_kw
+        ),
+        "local_start_fitness": cf_variable(
+            (), s.fitness, units, "eq. (22) of the local start (+inf: invalid)", reason=s.reason
+        ),
+        "local_start_simulations": cf_variable(
+            (), np.int64(s.n_simulations), "1", "forward simulations of the local start"
+        ),
+        "local_start_time": cf_variable(
+            (), float(s.simulation_time), "s", "wall time of the local start"
+        ),
+    }
 
 
 def _certification_variables(c, units: str, gene_kw: dict) -> dict:

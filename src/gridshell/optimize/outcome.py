@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from gridshell.optimize.certify import CertifyOutcome
+from gridshell.optimize.local import LocalStart
 from gridshell.optimize.refine import RefineOutcome
 
 
@@ -32,12 +33,14 @@ class DesignOutcome:
     ``genes``/``fitness``/``reason``: the final design (refined when the refinement was
     accepted; with certification, the certified design and its fitness and verdict at the
     reference resolution); ``optimizer_*``: the optimiser's best; ``n_simulations``: all
-    forward simulations (search, refinement, certification, final re-simulation),
+    forward simulations (local start, search, refinement, certification, final
+    re-simulation),
     ``optimizer_simulations`` those of the search; ``reference_equivalent``: the simulation
     time of the whole run in simulations of the reference resolution (the certification's
     mean; None without certification);
     ``wall_time`` (s) over all sessions of the run; ``resumed_generations``: generations read
-    from an existing history (0 for a fresh run).
+    from an existing history (0 for a fresh run); ``local_start``: the SLSQP start at the
+    search resolution (None without one).
     """
 
     gene_names: list[str]
@@ -57,6 +60,7 @@ class DesignOutcome:
     best_path: Path | None
     certification: CertifyOutcome | None = None
     reference_equivalent: float | None = None
+    local_start: LocalStart | None = None
 
     @property
     def refined_fitness(self) -> float | None:
@@ -82,6 +86,12 @@ def design_summary(outcome: DesignOutcome) -> list[str]:
         f"best fitness (eq. 22): {outcome.fitness:.5g} ({outcome.reason})",
         f"optimizer best: {outcome.optimizer_fitness:.5g}",
     ]
+    local = outcome.local_start
+    if local is not None:
+        lines.insert(
+            0,
+            f"local start: {local.fitness:.5g} ({local.reason}), {local.n_simulations} simulations",
+        )
     if refined is not None:
         verdict = "accepted" if refined.accepted else f"rejected ({refined.candidate_reason})"
         lines.append(

@@ -2,7 +2,8 @@
 
 :func:`run_design` seeds the optimiser (GA or CMA-ES) with the area-based initial chromosome
 or the paper's Table 2 design (``start``, :func:`~gridshell.optimize.run_settings.start_genes`;
-clipped to the gene bounds), evaluates generation after generation with a
+clipped to the gene bounds), optionally after SLSQP from there at the search resolution
+(:func:`~gridshell.optimize.local.local_start`), evaluates generation after generation with a
 :class:`~gridshell.optimize.evaluation.FitnessEvaluator`, and rewrites the history file
 (:mod:`gridshell.optimize.history`) after each one. The best design is then optionally refined
 (:mod:`gridshell.optimize.refine`), re-simulated, and its simulation dataset written beside
@@ -41,9 +42,9 @@ from gridshell.optimize.history import (
     best_path,
     final_variables,
     pack_state,
-    read_history,
     unpack_state,
 )
+from gridshell.optimize.local import LocalStart, local_start
 from gridshell.optimize.outcome import DesignOutcome, GenerationReport, progress_line
 from gridshell.optimize.refine import RefineOutcome, RefineSettings
 from gridshell.optimize.refine import refine as refine_design
@@ -51,9 +52,9 @@ from gridshell.optimize.run_settings import (
     OPTIMIZERS,
     OptimizerName,
     StartPoint,
-    config_differences,
     gene_bounds,
     optimizer_settings,
+    resume_history,
     run_config,
     start_genes,
 )
@@ -68,30 +69,6 @@ def _budget(settings: GASettings | CMAESSettings) -> str:
     if isinstance(settings, GASettings):
         return f"at most {settings.max_generations} generations of {settings.population_size}"
     return f"{settings.max_evaluations} evaluations, {settings.restarts} restarts"
-
-
-def _resume(out, overwrite: bool, config: str) -> tuple[list[GenerationRecord], bytes | None]:
-    """Records and state of an existing history of this configuration (none for a fresh run)."""
-    if out is None or overwrite or not Path(out).exists():
-        if out is not None:
-            if Path(out).exists():
-                logger.info("replacing the history %s (overwrite)", out)
-            best_path(out).unlink(missing_ok=True)
-        return [], None
-    try:
-        stored, records, state = read_history(out)
-    except (OSError, ValueError) as exc:
-        raise ValueError(
-            f"{out} exists and is not a readable design history ({exc}); "
-            "pass overwrite=True (--overwrite) to replace it"
-        ) from None
-    diffs = config_differences(stored, config)
-    if diffs:
-        raise ValueError(
-            f"{out} holds a run with other settings ({'; '.join(diffs)}); pass "
-            "overwrite=True (--overwrite) to start afresh"
-        )
-    return records, state
 
 
 class _Session:
@@ -194,6 +171,7 @@ def run_design(
     certify: bool = False,
     certify_settings: CertifySettings | None = None,
     start: StartPoint | np.ndarray = "initial",
+    local_start_iterations: int = 0,
 ) -> DesignOutcome:
     """Inverse design of ``target`` with ``n`` rods per direction (see the module docstring).
 
@@ -235,6 +213,10 @@ def run_design(
         Where the search starts: the area-based initial guess (eqs. 19-20), the paper's Table 2
         design (its four targets, 10 rods), or a chromosome, e.g. another rod's design. Part of
         the configuration a resumed run must match (when not "initial").
+    local_start_iterations : int
+        SLSQP iterations at the search resolution from ``start`` before the search
+        (:func:`gridshell.optimize.local.local_start`; 0: none, the paper's method); the
+        optimiser starts from its best valid design. Part of the configuration (when not 0).
 
     Returns
     -------
@@ -252,7 +234,10 @@ def run_design(
     begin = start_genes(target, n, fitness_settings.final_angle_reading, start)
     config = run_config(target, n, optimizer, seed, settings, fitness_settings)
     begun = start if isinstance(start, str) else begin.tolist()
-    config = to_json(config if begun == "initial" else config | {"start": begun})
+    config = config if begun == "initial" else config | {"start": begun}
+    if local_start_iterations:
+        config |= {"local_start_iterations": local_start_iterations}
+    config = to_json(config)
     attrs = {
         "target_name": target.name,
         "target_kind": target.kind,
@@ -270,7 +255,13 @@ def run_design(
         workers,
         f", history {out}" if out is not None else "",
     )
-    records, state = _resume(out, overwrite, config)
+    records, state = resume_history(out, overwrite, config)
+    local = None
+    if local_start_iterations:  # deterministic: repeated on resume, for its record
+        local = local_start(
+            target, n, begin, fitness_settings, lower, upper, local_start_iterations
+        )
+        begin = local.genes
     if records:
         logger.info(
             "resuming from %s after generation %d (%d generations read)",
@@ -329,6 +320,7 @@ def run_design(
         len(records),
         certification,
         certify_settings,
+        local,
     )
 
 
@@ -342,19 +334,23 @@ def _finish(
     resumed: int,
     certification: CertifyOutcome | None,
     certify_settings: CertifySettings | None,
+    local: LocalStart | None,
 ) -> DesignOutcome:
     """Re-simulate the final design (at the reference resolution when certified), write the
-    final history and best dataset, summarise."""
+    final history and best dataset, summarise (the local start's simulations and time
+    included)."""
     ev = session.evaluator
     design = Design(ev.target, ev.n, genes, ev.settings.final_angle_reading)
     simulation = certify_settings.simulation if certification else ev.settings.simulation
     result = simulate(design, simulation)
     total = search_sims + (refinement.n_simulations if refinement else 0) + 1
+    total += local.n_simulations if local else 0
+    wall_time = session.elapsed + (local.simulation_time if local else 0.0)
     equivalent = None
     if certification is not None:
         total += certification.n_simulations
         per_reference = certification.simulation_time / max(certification.n_simulations, 1)
-        search_time = session.elapsed - certification.simulation_time
+        search_time = wall_time - certification.simulation_time
         equivalent = search_time / per_reference + certification.n_simulations
     best_f, best_g = session.history.best()
     out = session.out
@@ -370,6 +366,7 @@ def _finish(
             total,
             refinement,
             certification,
+            local,
         )
         session.history.write(out, session.state(), final)
         ds = simulation_dataset(result, design, simulation)
@@ -390,11 +387,12 @@ def _finish(
         generations=session.history.generations,
         n_simulations=total,
         optimizer_simulations=search_sims,
-        wall_time=session.elapsed,
+        wall_time=wall_time,
         resumed_generations=resumed,
         refinement=refinement,
         history_path=Path(out) if out is not None else None,
         best_path=best_path(out) if out is not None else None,
         certification=certification,
         reference_equivalent=equivalent,
+        local_start=local,
     )

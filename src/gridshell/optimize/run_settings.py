@@ -5,7 +5,9 @@ history records (a resumed run must have the same)."""
 from __future__ import annotations
 
 import json
+import logging
 from dataclasses import asdict, replace
+from pathlib import Path
 from typing import Literal, get_args
 
 import numpy as np
@@ -17,8 +19,11 @@ from gridshell.design.initial_guess import initial_genes
 from gridshell.optimize.cmaes import CMAES, CMAESSettings
 from gridshell.optimize.evaluation import FitnessSettings
 from gridshell.optimize.ga import GASettings, GeneticAlgorithm
+from gridshell.optimize.history import best_path, read_history
 from gridshell.optimize.protocol import AskTellOptimiser
 from gridshell.surfaces import PAPER_TARGETS, Target, paper_target
+
+logger = logging.getLogger(__name__)
 
 #: Optimisers a design run can use: "ga" the paper's genetic algorithm, "cmaes" CMA-ES.
 OptimizerName = Literal["ga", "cmaes"]
@@ -146,3 +151,29 @@ def start_genes(target: Target, n: int, reading, start: StartPoint | np.ndarray)
             f"{2 * n} rods"
         )
     return paper_design(target.kind, reading).genes
+
+
+def resume_history(out, overwrite: bool, config: str) -> tuple[list, bytes | None]:
+    """Records and state of an existing history ``out`` of this run ``config`` (JSON), none
+    for a fresh run; ValueError for a history of another configuration (unless
+    ``overwrite``, which deletes it) or an unreadable one."""
+    if out is None or overwrite or not Path(out).exists():
+        if out is not None:
+            if Path(out).exists():
+                logger.info("replacing the history %s (overwrite)", out)
+            best_path(out).unlink(missing_ok=True)
+        return [], None
+    try:
+        stored, records, state = read_history(out)
+    except (OSError, ValueError) as exc:
+        raise ValueError(
+            f"{out} exists and is not a readable design history ({exc}); "
+            "pass overwrite=True (--overwrite) to replace it"
+        ) from None
+    diffs = config_differences(stored, config)
+    if diffs:
+        raise ValueError(
+            f"{out} holds a run with other settings ({'; '.join(diffs)}); pass "
+            "overwrite=True (--overwrite) to start afresh"
+        )
+    return records, state

@@ -80,6 +80,7 @@ def design_job(
         certify=s["certify"],
         certify_settings=certify_settings(config, s),
         start=start,
+        local_start_iterations=s["local_start_iterations"],
     )
     os.replace(best_path(work), best_path(history_out))
     os.replace(work, history_out)
