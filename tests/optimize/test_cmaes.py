@@ -146,6 +146,18 @@ def test_initial_chromosome_is_scored_first_so_the_best_never_gets_worse():
     assert es.best_f == 0.5 and np.allclose(es.best_x, INITIAL)
 
 
+def test_further_initial_chromosomes_are_scored_in_the_first_generation_only():
+    """The first initial chromosome is the mean; the others are asked at once beside it."""
+    other = LOWER + 0.3 * (UPPER - LOWER)
+    es = CMAES(LOWER, UPPER, CMAESSettings(population_size=400), 0, np.vstack([INITIAL, other]))
+    x = es.ask()
+    np.testing.assert_allclose(x[:2], [INITIAL, other])
+    assert np.allclose(np.mean(scaled(x), axis=0), scaled(INITIAL), atol=0.05)
+    es.tell(np.r_[9.0, 0.5, np.full(es.population_size - 2, 9.0)])
+    assert es.best_f == 0.5 and np.allclose(es.best_x, other)
+    assert not np.any(np.all(np.isclose(es.ask(), other), axis=1))
+
+
 @pytest.mark.parametrize("stop_after", [-1, 0, 7, 52, 53, 200])
 def test_resume_from_state_is_bit_identical_across_restarts(stop_after):
     settings = CMAESSettings(restarts=2, tolx=1e-2, tolfun=1e-4, max_evaluations=6000)
@@ -186,8 +198,8 @@ def test_bad_settings_name_the_field(field, value):
 def test_bad_inputs_raise():
     with pytest.raises(ValueError, match="lower must be < upper"):
         CMAES(UPPER, LOWER, CMAESSettings(), 0, INITIAL)
-    with pytest.raises(ValueError, match="one chromosome"):
-        CMAES(LOWER, UPPER, CMAESSettings(), 0, np.vstack([INITIAL, INITIAL]))
+    with pytest.raises(ValueError, match="3 initial chromosomes exceed the population of 2"):
+        CMAES(LOWER, UPPER, CMAESSettings(population_size=2), 0, np.vstack([INITIAL] * 3))
     with pytest.raises(ValueError, match="outside the bounds"):
         CMAES(LOWER, UPPER, CMAESSettings(), 0, UPPER + 1)
     with pytest.raises(ValueError, match="seed"):

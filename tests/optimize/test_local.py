@@ -50,7 +50,7 @@ def test_a_start_that_cannot_be_simulated_is_kept_with_its_reason():
     assert "not simulated" in outcome.reason
 
 
-def test_a_run_starts_its_search_there_and_records_it(started, tmp_path):
+def test_a_run_scores_it_first_and_records_it(started, tmp_path):
     out = tmp_path / "run.nc"
     outcome = run_design(
         TARGET,
@@ -64,7 +64,9 @@ def test_a_run_starts_its_search_there_and_records_it(started, tmp_path):
     )
     np.testing.assert_array_equal(outcome.local_start.genes, started.genes)
     history = read_dataset(out)
-    np.testing.assert_array_equal(history["genes"].values[0, 0], started.genes)  # x0 first
+    first = history["genes"].values[0]  # the start (CMA-ES's mean), then the local start
+    np.testing.assert_array_equal(first[0], np.clip(INITIAL, LOWER, UPPER))
+    np.testing.assert_array_equal(first[1], started.genes)
     np.testing.assert_array_equal(history["local_start_genes"].values, started.genes)
     assert int(history["local_start_simulations"]) == started.n_simulations
     assert outcome.fitness <= started.fitness  # the start is among the search's designs

@@ -190,8 +190,9 @@ properties:
       local_start_iterations:
         description: >
           SLSQP iterations at the search resolution from the start chromosome, with the exact
-          gradients of the equilibrium, before the optimizer; it starts from the best valid
-          design found (gridshell.optimize.local). 0: none, the paper's method.
+          gradients of the equilibrium, before the optimizer, whose first generation scores
+          the best design found beside the start (gridshell.optimize.local). 0: none, the
+          paper's method.
         type: integer
         minimum: 0
         default: 40

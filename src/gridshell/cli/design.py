@@ -146,8 +146,8 @@ def add_design(subparsers) -> None:
         metavar="N",
         default=0,
         help="SLSQP iterations at the search resolution from the start chromosome before the "
-        "search, which then starts from its best valid design (default %(default)s: none; "
-        "the pipeline's default config runs 40)",
+        "search, whose first generation scores the best design found (default %(default)s: "
+        "none; the pipeline's default config runs 40)",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (default %(default)s)")
     p.add_argument(

@@ -2,8 +2,11 @@
 
 - **Scaling.** Genes are mapped to ``u = (x - lower) / (upper - lower)`` in [0, 1]; cma runs on
   ``u`` with ``bounds=[0, 1]`` and its default ``BoundTransform`` handling, so every asked point
-  is inside the box. ``x0`` is the scaled initial chromosome (the box centre without one) and
-  ``sigma0`` is in scaled units (0.25: a quarter of every gene's range).
+  is inside the box. ``x0`` is the scaled initial chromosome (the box centre without one; the
+  first of several) and ``sigma0`` is in scaled units (0.25: a quarter of every gene's range).
+  Every initial chromosome is scored in the first generation (cma's ``inject``), so a second
+  one, e.g. a valid local optimum (:mod:`gridshell.optimize.local`), ranks there and pulls the
+  first update towards it while the search still spreads from ``x0``.
 - **Randomness.** cma's ``seed`` option seeds numpy's *global* generator, so it is left unused
   (``nan``); instead cma's ``randn`` option draws from the optimiser's own
   ``numpy.random.default_rng(seed)``. Any integer seed, 0 included, gives a reproducible run,
@@ -118,8 +121,8 @@ class CMAES(AskTellOptimiser):
     """CMA-ES with IPOP restarts as an ask/tell state machine over whole generations.
 
     ``lower``, ``upper``: finite gene bounds; ``settings``: :class:`CMAESSettings`; ``seed``:
-    non-negative integer; ``initial``: one chromosome ``(d,)`` (or ``(1, d)``) used as ``x0``,
-    or None for the centre of the box.
+    non-negative integer; ``initial``: one chromosome ``(d,)`` or several ``(m, d)``, the first
+    used as ``x0`` and all scored in the first generation, or None for the centre of the box.
     """
 
     def __init__(self, lower, upper, settings: CMAESSettings, seed: int, initial=None):
@@ -129,11 +132,15 @@ class CMAES(AskTellOptimiser):
         self.settings = settings
         self.seed = validate_seed(seed)
         start = validate_initial(initial, self.lower, self.upper)
-        if start is not None and start.shape[0] != 1:
-            raise ValueError(f"CMA-ES starts from one chromosome, got {start.shape[0]}")
-        self._x0 = np.full(self.lower.size, 0.5) if start is None else self._scale(start[0])
         d = self.lower.size
         self._population_size = settings.population_size or 4 + int(3 * math.log(d))
+        if start is not None and start.shape[0] > self._population_size:
+            raise ValueError(
+                f"{start.shape[0]} initial chromosomes exceed the population of "
+                f"{self._population_size}"
+            )
+        self._x0 = np.full(d, 0.5) if start is None else self._scale(start[0])
+        self._also = [] if start is None else [self._scale(x) for x in start[1:]]
         self._randn = _StandardNormal(self.seed)
         self._generation = -1
         self._evaluations = 0
@@ -223,6 +230,7 @@ class CMAES(AskTellOptimiser):
         opt._es = pickle.loads(state["strategy"])
         opt._randn = opt._es.opts["randn"]
         opt._x0 = np.array(state["x0"], dtype=float)
+        opt._also = []  # injected into the first run only, which has begun
         opt._pending = None if state["pending"] is None else np.array(state["pending"])
         opt._generation = int(state["generation"])
         opt._evaluations = int(state["evaluations"])
@@ -256,7 +264,8 @@ class CMAES(AskTellOptimiser):
             "verb_log": 0,
         }
         strategy = cma.CMAEvolutionStrategy(x0, self.settings.sigma0, options)
-        strategy.inject([x0], force=True)  # the start itself is scored in the first generation
+        first = self._generation < 0  # the first run: the other initial chromosomes too
+        strategy.inject([x0, *(self._also if first else [])], force=True)  # scored at once
         return strategy
 
     def _sample(self) -> np.ndarray:

@@ -20,9 +20,11 @@ target of the study it breaks the rod-loop bound (stations 17-97 % of R_eq from 
 and on the 18-26-rod Gaussians also the strain limit. A global search started there spends
 most of its budget finding the feasible region, and with some seeds never does (the 22-rod
 Gaussian with three seeds of four, the 10-rod hemisphere with one, the semi-ellipsoid with
-all). SLSQP from the same start, at the search resolution, reaches a valid design in a few
-dozen simulations on each of them; the optimiser then starts from the best valid one. It is
-deterministic: every seed starts from the same design. The study's configuration runs 40
+all). SLSQP from the same start, at the search resolution, reaches a valid design in about
+a hundred simulations on the 22-rod Gaussian, the hemisphere and the semi-ellipsoid; the
+optimiser's first generation then scores it beside the start (its mean stays at the start, so
+it still explores: started at the local optimum, CMA-ES stayed in its basin). It is
+deterministic: every seed gets the same one. The study's configuration runs 40
 iterations (``search.local_start_iterations``); :func:`gridshell.optimize.run.run_design` and
 ``gridshell design`` run none unless asked (the paper's method).
 """

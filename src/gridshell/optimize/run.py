@@ -2,7 +2,7 @@
 
 :func:`run_design` seeds the optimiser (GA or CMA-ES) with the area-based initial chromosome
 or the paper's Table 2 design (``start``, :func:`~gridshell.optimize.run_settings.start_genes`;
-clipped to the gene bounds), optionally after SLSQP from there at the search resolution
+clipped to the gene bounds) and optionally the local optimum SLSQP reaches from there
 (:func:`~gridshell.optimize.local.local_start`), evaluates generation after generation with a
 :class:`~gridshell.optimize.evaluation.FitnessEvaluator`, and rewrites the history file
 (:mod:`gridshell.optimize.history`) after each one. The best design is then optionally refined
@@ -216,7 +216,9 @@ def run_design(
     local_start_iterations : int
         SLSQP iterations at the search resolution from ``start`` before the search
         (:func:`gridshell.optimize.local.local_start`; 0: none, the paper's method); the
-        optimiser starts from its best valid design. Part of the configuration (when not 0).
+        optimiser's first generation scores its best design beside ``start`` (CMA-ES still
+        spreads from ``start``; half the GA's initial population spreads from each). Part of
+        the configuration (when not 0).
 
     Returns
     -------
@@ -258,10 +260,10 @@ def run_design(
     records, state = resume_history(out, overwrite, config)
     local = None
     if local_start_iterations:  # deterministic: repeated on resume, for its record
-        local = local_start(
-            target, n, begin, fitness_settings, lower, upper, local_start_iterations
-        )
-        begin = local.genes
+        iterations = local_start_iterations
+        local = local_start(target, n, begin, fitness_settings, lower, upper, iterations)
+        if not np.array_equal(local.genes, begin):
+            begin = np.stack([begin, local.genes])  # both scored in the first generation
     if records:
         logger.info(
             "resuming from %s after generation %d (%d generations read)",
