@@ -20,6 +20,7 @@ search:
   ga: {population_size: 6, max_generations: 2, max_stall_generations: 2}
   cmaes: {max_evaluations: 10, restarts: 0}
   certification: {candidates: 2, max_iterations: 3}
+  local_start_iterations: 3
 reference:
   snapshots: [0.0, 0.2, 1.0]
   eigenvalue: false

@@ -109,6 +109,14 @@ def test_a_rod_loop_fails_the_shape_checks_graded_by_its_excess():
     assert admitted.reason == evaluation.OK and admitted.fitness == 0.01
 
 
+def test_a_shape_whose_fitness_has_no_value_is_rejected_with_the_reason():
+    undefined = _shape(0.0, 0.005)
+    undefined.fit.fitness = np.nan  # a node where the target's formula has no value
+    verdict = evaluation.check_result(undefined, FitnessSettings())
+    assert verdict.fitness == np.inf and np.isfinite(verdict.graded)
+    assert verdict.reason == "eq. (22) is nan: the target's residual has no value at some node"
+
+
 def test_ground_and_strain_violations_share_one_graded_measure():
     settings = FitnessSettings()  # strain limit 1 %
     w = settings.shape_penalty_weight

@@ -250,3 +250,13 @@ def test_targets_pickle(targets):
         assert copy == t
         np.testing.assert_array_equal(copy.residual(p), t.residual(p))
         assert copy.area() == t.area()
+
+
+def test_a_formula_residual_reads_the_ground_where_a_cap_has_no_value():
+    """The rod ends sit on the boundary, where round-off can make a cap's radicand just
+    negative, and beyond the rim it is negative: the residual reads f = 0 there."""
+    cap = formula_target("cap", "0.25*sqrt(1 - x**2/0.25 - y**2/0.16)", 0.5, 0.4)
+    angle = np.linspace(0.0, 2.0 * np.pi, 97)
+    rim = np.stack([0.5 * np.cos(angle), 0.4 * np.sin(angle), np.full_like(angle, 0.01)], axis=1)
+    np.testing.assert_allclose(cap.residual(rim), -0.01, atol=1e-8)
+    np.testing.assert_array_equal(cap.residual(np.array([[0.6, 0.0, 0.02]])), [-0.02])

@@ -224,6 +224,8 @@ def check_result(result: SimulationResult, settings: FitnessSettings) -> Evaluat
         )
         measure += result.stresses.max_utilisation / limit - 1.0
     fitness = float(fit.fitness if settings.measure == "node" else fit.station_fitness)
+    if not np.isfinite(fitness):
+        reasons.append(f"eq. (22) is {fitness}: the target's residual has no value at some node")
     if reasons:
         rejected = _reject("shape", "; ".join(reasons), measure, simulated=True)
         if not np.isfinite(fitness):

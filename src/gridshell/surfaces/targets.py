@@ -235,8 +235,10 @@ class Target:
 
         hemisphere x² + y² + z² − r_F² (m²); paraboloid x²/r_F² + y²/r_F² +
         z/h_P − 1 (dimensionless); Gaussian and formula targets f(x, y) − z (m,
-        the formula itself, also outside the boundary);
-        semi-ellipsoid x²/a_E² + y²/b_E² + z²/c_E² − 1 (dimensionless).
+        the formula itself, also outside the boundary; f read as 0, the ground,
+        where it has no value on or beyond the rim, e.g. a cap's negative radicand,
+        which round-off gives at rod ends on the boundary); semi-ellipsoid
+        x²/a_E² + y²/b_E² + z²/c_E² − 1 (dimensionless).
         """
         x, y, z = _as_points(points).T
         p = self.params
@@ -246,7 +248,7 @@ class Target:
             return x**2 / p["r_F"] ** 2 + y**2 / p["r_F"] ** 2 + z / p["h_P"] - 1.0
         if self.kind == "semi-ellipsoid":
             return x**2 / p["a_E"] ** 2 + y**2 / p["b_E"] ** 2 + z**2 / p["c_E"] ** 2 - 1.0
-        return self._surface.f(x, y) - z
+        return self._values_in_domain(x, y) - z
 
     def residual_gradient(self, points) -> np.ndarray:
         """dΓ/d(x, y, z) of :meth:`residual` at points (N, 3) in m, shape (N, 3) (Γ's unit
