@@ -317,3 +317,19 @@ def test_a_search_can_start_from_a_given_chromosome(tmp_path):
         run_design(
             TARGET, 5, "cmaes", cmaes_settings=cma, fitness_settings=FITNESS, start=[0.5, 0.5]
         )
+
+
+def test_a_run_holds_blas_to_one_thread(tmp_path):
+    """A seed gives the same run from the library as from the pipeline (one thread per job):
+    inside run_design BLAS runs on one thread, whatever the caller allows."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    seen = []
+
+    def progress(report):
+        seen.extend(pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas")
+        raise Killed
+
+    with threadpool_limits(limits=2, user_api="blas"), pytest.raises(Killed):
+        run(tmp_path / "threads.nc", progress=progress)
+    assert seen and set(seen) == {1}

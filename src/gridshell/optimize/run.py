@@ -16,7 +16,10 @@ so no design is simulated again and the result equals that of an uninterrupted r
 of another configuration is refused, naming the differences, unless ``overwrite=True``. The
 worker count and the refinement are not part of the configuration.
 
-Progress reports and the outcome are in :mod:`gridshell.optimize.outcome`.
+**Round-off.** BLAS runs on one thread throughout (as every simulation does), so a seed gives
+the same run from the library, the CLI or the pipeline: SLSQP's local start and the
+certification follow round-off, and multithreaded BLAS sums in another order. Progress reports
+and the outcome are in :mod:`gridshell.optimize.outcome`.
 """
 
 from __future__ import annotations
@@ -59,6 +62,7 @@ from gridshell.optimize.run_settings import (
     start_genes,
 )
 from gridshell.simulation import simulate
+from gridshell.solvers.linalg import single_threaded_blas
 from gridshell.surfaces import Target
 
 logger = logging.getLogger(__name__)
@@ -154,6 +158,7 @@ def _certified(session: _Session, genes, lower, upper, settings: CertifySettings
     return certify(ev.target, ev.n, evaluated, values, ev.settings, lower, upper, settings)
 
 
+@single_threaded_blas
 def run_design(
     target: Target,
     n: int,
@@ -279,14 +284,8 @@ def run_design(
         graded = (
             optimizer == "cmaes" if fitness_settings.graded is None else fitness_settings.graded
         )
-        session = _Session(
-            opt,
-            evaluator,
-            History(names, target.kind, config, attrs, records),
-            out,
-            progress,
-            graded,
-        )
+        history = History(names, target.kind, config, attrs, records)
+        session = _Session(opt, evaluator, history, out, progress, graded)
         while not opt.stopped:
             session.generation()
         logger.info(
@@ -307,11 +306,8 @@ def run_design(
             session, genes, lower, upper, certify_settings if certify else None
         )
     if certification is not None:
-        genes, fitness, reasons = (
-            certification.genes,
-            [certification.fitness],
-            [certification.reason],
-        )
+        c = certification
+        genes, fitness, reasons = c.genes, [c.fitness], [c.reason]
     return _finish(
         session,
         genes,
