@@ -22,7 +22,8 @@ rods' splines; they agree except at such a crossing.
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import solve_banded
+from numba import njit
+from scipy.linalg.lapack import dgtsv
 
 from gridshell.mechanics.network import RodNetwork
 
@@ -65,34 +66,69 @@ def natural_splines(
     ``values[k]`` (n_k, d) at the increasing ``knots[k]`` (n_k,), evaluated at ``at[k]``; the
     results stacked in order, (sum len(at[k]), d). One banded solve for all splines; an
     argument outside its knots takes the end interval's cubic."""
+    spline = np.repeat(np.arange(len(at)), [len(s) for s in at])
+    return natural_splines_at(knots, values, np.concatenate(at), spline)
+
+
+def natural_splines_at(
+    knots: list[np.ndarray], values: list[np.ndarray], at: np.ndarray, spline: np.ndarray
+) -> np.ndarray:
+    """As :func:`natural_splines`, with the arguments flat: ``at`` (M,) and the index of the
+    spline of each, ``spline`` (M,); the values (M, d) in the order of ``at``."""
     t, y = np.concatenate(knots), np.concatenate(values)
     sizes = np.array([len(k) for k in knots])
     first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    inner = np.ones(len(t), dtype=bool)
-    inner[first] = inner[first + sizes - 1] = False
-    i = np.flatnonzero(inner)
-    left, right = t[i] - t[i - 1], t[i + 1] - t[i]
-    bands = np.zeros((3, len(t)))  # rows: super-, main and sub-diagonal
-    bands[1] = 1.0  # the end conditions M = 0
-    bands[1, i], bands[0, i + 1], bands[2, i - 1] = 2.0 * (left + right), right, left
-    rhs = np.zeros_like(y)
-    rhs[i] = 6.0 * ((y[i + 1] - y[i]) / right[:, None] - (y[i] - y[i - 1]) / left[:, None])
-    second = solve_banded((1, 1), bands, rhs)  # second derivatives at the knots
-    j = np.concatenate(
-        [
-            start + np.clip(np.searchsorted(k, s, side="right") - 1, 0, len(k) - 2)
-            for start, k, s in zip(first, knots, at, strict=True)
-        ]
-    )
-    s = np.concatenate(at)
-    h = t[j + 1] - t[j]
-    a = ((t[j + 1] - s) / h)[:, None]
-    b = 1.0 - a
-    return (
-        a * y[j]
-        + b * y[j + 1]
-        + ((a**3 - a) * second[j] + (b**3 - b) * second[j + 1]) * (h**2 / 6.0)[:, None]
-    )
+    sub, main, sup, rhs = _spline_system(t, y, first, sizes)
+    *_, second, info = dgtsv(sub, main, sup, rhs)  # second derivatives at the knots
+    if info != 0:
+        raise np.linalg.LinAlgError(f"spline system is singular (LAPACK gtsv info {info})")
+    return _spline_values(t, y, second, first, sizes, np.asarray(at, dtype=float), spline)
+
+
+@njit(cache=True)
+def _spline_system(t, y, first, sizes):
+    """The tridiagonal system (sub-, main, super-diagonal, right-hand sides) for the second
+    derivatives M of the splines at their knots: M = 0 at the ends, and at an inner knot
+    l M[i-1] + 2 (l + r) M[i] + r M[i+1] = 6 (slope to the right - slope to the left)."""
+    n = t.shape[0]
+    sub, main, sup = np.zeros(n - 1), np.ones(n), np.zeros(n - 1)
+    rhs = np.zeros(y.shape)
+    for k in range(first.shape[0]):
+        for i in range(first[k] + 1, first[k] + sizes[k] - 1):
+            left, right = t[i] - t[i - 1], t[i + 1] - t[i]
+            sub[i - 1], main[i], sup[i] = left, 2.0 * (left + right), right
+            for d in range(y.shape[1]):
+                rhs[i, d] = 6.0 * ((y[i + 1, d] - y[i, d]) / right - (y[i, d] - y[i - 1, d]) / left)
+    return sub, main, sup, rhs
+
+
+@njit(cache=True)
+def _spline_values(t, y, second, first, sizes, at, spline):
+    """Values (M, d) of the splines with knots t, values y and second derivatives ``second``
+    (spline k on the rows first[k]:first[k] + sizes[k]) at ``at`` (M,) on splines ``spline``:
+    per argument, the interval of the last knot <= it (the first or last interval beyond the
+    knots), found by bisection, and its cubic; one pass, no temporary arrays."""
+    out = np.empty((at.shape[0], y.shape[1]))
+    for m in range(at.shape[0]):
+        s, k = at[m], spline[m]
+        j, top = first[k], first[k] + sizes[k] - 2
+        while j < top:
+            mid = (j + top + 1) // 2
+            if t[mid] <= s:
+                j = mid
+            else:
+                top = mid - 1
+        h = t[j + 1] - t[j]
+        a = (t[j + 1] - s) / h
+        b = 1.0 - a
+        c = h * h / 6.0
+        for d in range(y.shape[1]):
+            out[m, d] = (
+                a * y[j, d]
+                + b * y[j + 1, d]
+                + ((a * a * a - a) * second[j, d] + (b * b * b - b) * second[j + 1, d]) * c
+            )
+    return out
 
 
 def check_same_layout(coarse: RodNetwork, fine: RodNetwork, tol: float = 1e-9) -> None:

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gridshell.mechanics.network import RodNetwork
-from gridshell.mechanics.prolongation import natural_splines
+from gridshell.mechanics.prolongation import natural_splines_at
 
 #: Stations per rod per rod of the grid: ``count = STATIONS_PER_ROD_COUNT * len(rods) + 1``.
 #: A rod of a 2n-rod grid crosses at most n others and spans about n + 1 cells, so each cell
@@ -92,8 +92,7 @@ def station_positions(network: RodNetwork, positions: np.ndarray, stations: Stat
     if positions.shape != (network.n_nodes, 3):
         raise ValueError(f"positions have shape {positions.shape}, expected ({network.n_nodes}, 3)")
     values = [positions[rod] for rod in network.rods]
-    at = [stations.arc[stations.rod == r] for r in range(len(network.rods))]
-    return natural_splines(rod_knots(network), values, at)
+    return natural_splines_at(rod_knots(network), values, stations.arc, stations.rod)
 
 
 def rod_knots(network: RodNetwork) -> list[np.ndarray]:
@@ -106,13 +105,18 @@ def rod_knots(network: RodNetwork) -> list[np.ndarray]:
 
 def _rod_knots(network: RodNetwork) -> tuple[np.ndarray, ...]:
     lengths = rod_lengths(network)
-    knots = []
-    for r, rod in enumerate(network.rods):
-        start, end = network.rod_rest_ends[r]
-        s = (network.rest_positions[rod] - start) @ ((end - start) / lengths[r])
-        s[0], s[-1] = 0.0, lengths[r]
-        if np.any(np.diff(s) <= 0):
-            raise ValueError(f"nodes of rod {r} are not ordered along its rest line")
-        s.flags.writeable = False
-        knots.append(s)
-    return tuple(knots)
+    sizes = np.array([len(rod) for rod in network.rods])
+    rod = np.repeat(np.arange(len(sizes)), sizes)
+    start, end = network.rod_rest_ends[:, 0], network.rod_rest_ends[:, 1]
+    direction = (end - start) / lengths[:, None]
+    offset = network.rest_positions[np.concatenate(network.rods)] - start[rod]
+    s = np.einsum("ij,ij->i", offset, direction[rod])
+    last = np.cumsum(sizes) - 1
+    s[last - sizes + 1], s[last] = 0.0, lengths
+    steps = np.diff(s)
+    steps[last[:-1]] = 1.0  # from one rod's last node to the next rod's first
+    if np.any(steps <= 0):
+        r = int(rod[np.argmax(steps <= 0)])
+        raise ValueError(f"nodes of rod {r} are not ordered along its rest line")
+    s.flags.writeable = False
+    return tuple(np.split(s, last[:-1] + 1))
