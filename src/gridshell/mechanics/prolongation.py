@@ -66,17 +66,22 @@ def natural_splines(
     ``values[k]`` (n_k, d) at the increasing ``knots[k]`` (n_k,), evaluated at ``at[k]``; the
     results stacked in order, (sum len(at[k]), d). One banded solve for all splines; an
     argument outside its knots takes the end interval's cubic."""
-    spline = np.repeat(np.arange(len(at)), [len(s) for s in at])
-    return natural_splines_at(knots, values, np.concatenate(at), spline)
+    return natural_splines_at(
+        np.concatenate(knots),
+        np.concatenate(values),
+        np.array([len(k) for k in knots]),
+        np.concatenate(at),
+        np.repeat(np.arange(len(at)), [len(s) for s in at]),
+    )
 
 
 def natural_splines_at(
-    knots: list[np.ndarray], values: list[np.ndarray], at: np.ndarray, spline: np.ndarray
+    knots: np.ndarray, values: np.ndarray, sizes: np.ndarray, at: np.ndarray, spline: np.ndarray
 ) -> np.ndarray:
-    """As :func:`natural_splines`, with the arguments flat: ``at`` (M,) and the index of the
-    spline of each, ``spline`` (M,); the values (M, d) in the order of ``at``."""
-    t, y = np.concatenate(knots), np.concatenate(values)
-    sizes = np.array([len(k) for k in knots])
+    """As :func:`natural_splines`, on flat arrays: the knots (n,) and values (n, d) of all
+    splines one after the other, ``sizes[k]`` of them for spline k, the arguments ``at`` (M,)
+    and the spline of each, ``spline`` (M,); returns the values (M, d) in the order of ``at``."""
+    t, y = np.asarray(knots, dtype=float), np.asarray(values, dtype=float)
     first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
     sub, main, sup, rhs = _spline_system(t, y, first, sizes)
     *_, second, info = dgtsv(sub, main, sup, rhs)  # second derivatives at the knots

@@ -91,26 +91,29 @@ def station_positions(network: RodNetwork, positions: np.ndarray, stations: Stat
     positions = np.asarray(positions, dtype=float)
     if positions.shape != (network.n_nodes, 3):
         raise ValueError(f"positions have shape {positions.shape}, expected ({network.n_nodes}, 3)")
-    values = [positions[rod] for rod in network.rods]
-    return natural_splines_at(rod_knots(network), values, stations.arc, stations.rod)
+    nodes, knots, sizes = network.derived("rod_knots", _rod_knots)
+    return natural_splines_at(knots, positions[nodes], sizes, stations.arc, stations.rod)
 
 
 def rod_knots(network: RodNetwork) -> list[np.ndarray]:
     """Per rod, the rest arc length of its nodes from its first end (m): the interpolation
     knots. A merged end's crossing node, prescribed at the rod end's final position, stands for
-    the rod end, so its knot sits at the end. Found once per network (every shape fit asks);
-    the arrays are read-only."""
-    return list(network.derived("rod_knots", _rod_knots))
+    the rod end, so its knot sits at the end. Found once per network; the arrays are
+    read-only."""
+    _, knots, sizes = network.derived("rod_knots", _rod_knots)
+    return np.split(knots, np.cumsum(sizes)[:-1])
 
 
-def _rod_knots(network: RodNetwork) -> tuple[np.ndarray, ...]:
+def _rod_knots(network: RodNetwork) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rods' nodes one rod after the other (n,), their knots (n,) and the rods' node
+    counts (R,)."""
     lengths = rod_lengths(network)
     sizes = np.array([len(rod) for rod in network.rods])
+    nodes = np.concatenate(network.rods)
     rod = np.repeat(np.arange(len(sizes)), sizes)
     start, end = network.rod_rest_ends[:, 0], network.rod_rest_ends[:, 1]
     direction = (end - start) / lengths[:, None]
-    offset = network.rest_positions[np.concatenate(network.rods)] - start[rod]
-    s = np.einsum("ij,ij->i", offset, direction[rod])
+    s = np.einsum("ij,ij->i", network.rest_positions[nodes] - start[rod], direction[rod])
     last = np.cumsum(sizes) - 1
     s[last - sizes + 1], s[last] = 0.0, lengths
     steps = np.diff(s)
@@ -119,4 +122,4 @@ def _rod_knots(network: RodNetwork) -> tuple[np.ndarray, ...]:
         r = int(rod[np.argmax(steps <= 0)])
         raise ValueError(f"nodes of rod {r} are not ordered along its rest line")
     s.flags.writeable = False
-    return tuple(np.split(s, last[:-1] + 1))
+    return nodes, s, sizes

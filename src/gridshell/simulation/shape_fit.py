@@ -82,8 +82,13 @@ class ShapeFit:
 
 def eq22_fitness(positions: np.ndarray, target, reading: str = "text") -> float:
     """Eq. (22): mean absolute residual Gamma over the nodes, divided by R_eq."""
-    gamma = target.residual(np.asarray(positions, dtype=float))
-    return float(np.mean(np.abs(gamma)) / target.equivalent_radius(reading))
+    mean = _node_mean(np.asarray(positions, dtype=float), target)
+    return mean / target.equivalent_radius(reading)
+
+
+def _node_mean(positions: np.ndarray, target) -> float:
+    """Mean |Gamma| over the nodes (Gamma's unit, see ``Target.residual``)."""
+    return float(np.mean(np.abs(target.residual(positions))))
 
 
 def station_fitness(
@@ -109,9 +114,10 @@ def shape_fit(positions: np.ndarray, target, network: RodNetwork) -> ShapeFit:
     _, both = target.closest_points(np.concatenate([p, at]))  # one call: its overhead dominates
     dist, station_dist = both[: len(p)], both[len(p) :]
     radius = float(target.equivalent_radius("text"))
+    node_mean = _node_mean(p, target)  # both readings of eq. (22) divide it
     return ShapeFit(
-        fitness=eq22_fitness(p, target, "text"),
-        fitness_printed_req=eq22_fitness(p, target, "printed"),
+        fitness=node_mean / radius,
+        fitness_printed_req=node_mean / target.equivalent_radius("printed"),
         mean_distance=float(np.mean(dist)),
         max_distance=float(np.max(dist)),
         equivalent_radius=radius,

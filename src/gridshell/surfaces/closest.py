@@ -279,13 +279,13 @@ class ChartProjector:
         (:mod:`gridshell.surfaces.chart_newton`).
         """
         todo = np.arange(len(p)) if settled is None else np.flatnonzero(~settled)
-        xi, eta = np.full(len(p), np.nan), np.full(len(p), np.nan)
-        seed_xi, seed_eta = self._seed(p[todo])
-        self._newton(np.ascontiguousarray(p[todo], dtype=float), seed_xi, seed_eta)
-        xi[todo], eta[todo] = seed_xi, seed_eta
+        xi, eta = self._seed(p[todo])
+        self._newton(np.ascontiguousarray(p[todo], dtype=float), xi, eta)  # refined in place
         m = np.sqrt(2.0 - xi**2 - eta**2)
         x, y = self._a * xi * m, self._b * eta * m
-        return np.column_stack([x, y, self._height(x, y)])
+        out = np.full((len(p), 3), np.nan)
+        out[todo] = np.column_stack([x, y, self._height(x, y)])  # no formula work on NaN rows
+        return out
 
 
 def _largest_curvature(jet: np.ndarray) -> np.ndarray:

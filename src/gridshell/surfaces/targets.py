@@ -201,7 +201,8 @@ class Target:
     def _values_in_domain(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """f(x, y) with NaN on the rim band read as 0 (round-off of a vanishing radicand)."""
         z = self._surface.f(x, y)
-        return np.where(np.isnan(z) & (self._q(x, y) > 1.0 - _RIM_BAND), 0.0, z)
+        nan = np.isnan(z)
+        return np.where(nan & (self._q(x, y) > 1.0 - _RIM_BAND), 0.0, z) if nan.any() else z
 
     def height(self, x, y) -> np.ndarray:
         """z = f(x, y) (m) inside the boundary; 0 outside it.
