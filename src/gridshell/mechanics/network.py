@@ -20,6 +20,8 @@ boundary); all other positions are free. Lengths in metres.
 
 from __future__ import annotations
 
+import itertools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -128,11 +130,13 @@ def network_from_polylines(
     """
     positions = np.asarray(positions, dtype=float)
     rods = [np.asarray(r, dtype=np.int64) for r in rods]
-    order = _bandwidth_order(len(positions), rods)
+    edges, edge_rod, stencils, stencil_edges, stencil_rod = _elements(rods)
+    order = _bandwidth_order(len(positions), edges, stencils)
     new_index = np.empty_like(order)
     new_index[order] = np.arange(len(order))
     positions = positions[order]
     rods = [new_index[r] for r in rods]
+    edges, stencils = (new_index[e].astype(np.int64) for e in (edges, stencils))
     fixed_nodes = new_index[np.asarray(fixed_nodes, dtype=np.int64)]
     crossing = (
         new_index[np.asarray(crossing_nodes, dtype=np.int64)]
@@ -152,7 +156,6 @@ def network_from_polylines(
     )
     if ends.shape != (len(rods), 2, 3):
         raise ValueError(f"rod_rest_ends has shape {ends.shape}, expected ({len(rods)}, 2, 3)")
-    edges, edge_rod, stencils, stencil_edges, stencil_rod = _elements(rods)
     rest = np.linalg.norm(positions[edges[:, 1]] - positions[edges[:, 0]], axis=1)
     if np.any(rest <= 0):
         raise ValueError("rod network has an edge of zero rest length")
@@ -180,34 +183,31 @@ def network_from_polylines(
 
 def _elements(rods: list[np.ndarray]) -> tuple[np.ndarray, ...]:
     """Edges (m, 2) along each rod in order, their rods (m,), bending stencils (s, 3), the
-    stencils' two edges (s, 2) and their rods (s,), all int64."""
-    n_edges = np.array([max(len(r) - 1, 0) for r in rods], dtype=np.int64)
-    n_stencils = np.maximum(n_edges - 1, 0)
-    first = np.concatenate([[0], np.cumsum(n_edges)[:-1]]).astype(np.int64)  # first edge of rods
-
-    def rows(parts: list[np.ndarray], width: int) -> np.ndarray:
-        return np.concatenate([*parts, np.zeros((0, width), dtype=np.int64)]).astype(np.int64)
-
-    edges = rows([np.stack([r[:-1], r[1:]], axis=1) for r in rods if len(r) > 1], 2)
-    stencils = rows([np.stack([r[:-2], r[1:-1], r[2:]], axis=1) for r in rods if len(r) > 2], 3)
-    along = np.arange(n_stencils.sum()) - np.repeat(np.cumsum(n_stencils) - n_stencils, n_stencils)
-    before = np.repeat(first, n_stencils) + along  # the edge before each stencil's node
-    stencil_edges = np.stack([before, before + 1], axis=1)
-    rod_ids = np.arange(len(rods), dtype=np.int64)
+    stencils' two edges (s, 2) and their rods (s,), all int64: from the rods' nodes one rod
+    after the other, where an edge starts at every node but a rod's last and a stencil is
+    centred on every node but a rod's first and last."""
+    sizes = np.array([len(r) for r in rods], dtype=np.int64)
+    nodes = np.concatenate([*rods, np.zeros(0, dtype=np.int64)])
+    rod = np.repeat(np.arange(len(rods), dtype=np.int64), sizes)
+    end = np.cumsum(sizes)[sizes > 0]  # one past each rod's last node
+    starts = np.ones(len(nodes), dtype=bool)
+    starts[end - 1] = False
+    inner = starts.copy()
+    inner[end - sizes[sizes > 0]] = False
+    e, c = np.flatnonzero(starts), np.flatnonzero(inner)
+    before = np.cumsum(starts)[c - 1] - 1  # the edge from the node before each stencil's centre
     return (
-        edges,
-        np.repeat(rod_ids, n_edges),
-        stencils,
-        stencil_edges,
-        np.repeat(rod_ids, n_stencils),
+        np.stack([nodes[e], nodes[e + 1]], axis=1),
+        rod[e],
+        np.stack([nodes[c - 1], nodes[c], nodes[c + 1]], axis=1),
+        np.stack([before, before + 1], axis=1),
+        rod[c],
     )
 
 
-def _bandwidth_order(n_nodes: int, rods: list[np.ndarray]) -> np.ndarray:
+def _bandwidth_order(n_nodes: int, edges: np.ndarray, stencils: np.ndarray) -> np.ndarray:
     """Reverse Cuthill-McKee order of the node graph (nodes joined by edges or stencils)."""
-    pairs = [np.stack([r[:-1], r[1:]], axis=1) for r in rods if len(r) > 1]
-    pairs += [np.stack([r[:-2], r[2:]], axis=1) for r in rods if len(r) > 2]
-    ij = np.concatenate(pairs) if pairs else np.zeros((0, 2), dtype=np.int64)
+    ij = np.concatenate([edges, stencils[:, [0, 2]]])
     i, j = np.concatenate([ij[:, 0], ij[:, 1]]), np.concatenate([ij[:, 1], ij[:, 0]])
     graph = csr_matrix((np.ones(len(i)), (i, j)), shape=(n_nodes, n_nodes))  # both directions
     return np.asarray(reverse_cuthill_mckee(graph, symmetric_mode=True))
@@ -248,11 +248,11 @@ def gridshell_network(
         raise ValueError(f"min_end_fraction must lie in [0, 1), got {min_end_fraction!r}")
     nodes_per_cell = int(nodes_per_cell)
     _check_layout(layout)
-    nodes = _FlatNodes()
-    crossing_node = nodes.add(layout.crossing_points).tolist()
-    partner = (
-        nodes.add(layout.crossing_points).tolist() if joint == "spring" else crossing_node
-    )  # the y-rod's node at each crossing
+    n_crossings = len(layout.crossing_points)
+    crossing_node = list(range(n_crossings))
+    partner = (  # the y-rod's node at each crossing
+        list(range(n_crossings, 2 * n_crossings)) if joint == "spring" else crossing_node
+    )
     rod_crossings: dict[int, list[tuple[float, int]]] = {r: [] for r in range(len(layout.rods))}
     for c, (ia, ib) in enumerate(layout.crossings):
         p = layout.crossing_points[c]
@@ -260,6 +260,9 @@ def gridshell_network(
         rod_crossings[ib].append((p[layout.rods[ib].axis], partner[c]))
 
     d_x, d_y = layout.spacing
+    points = layout.crossing_points  # the positions of the crossing nodes: one or two each
+    points = np.concatenate([points, points]) if joint == "spring" else points
+    nodes = _NewNodes(len(points))
     rods, fixed, finals, merged = [], [], [], []
     for r, rod in enumerate(layout.rods):
         edge = (d_y if rod.axis == 0 else d_x) / nodes_per_cell  # crossings are a cell apart
@@ -274,15 +277,15 @@ def gridshell_network(
                     "its crossing: merged into it"
                 )
             else:
-                end_node = int(nodes.add(np.reshape(rod.footprint_ends[side], (1, 2)))[0])
+                end_node = nodes.end(rod.footprint_ends[side])
                 stations.insert(0 if side == 0 else len(stations), (along, end_node))
             fixed.append(end_node)
             finals.append([*rod.final_ends[side], 0.0])
-        rods.append(_rod_nodes(rod, stations, edge, nodes))
+        rods.append(nodes.rod(rod, stations, edge))
     pairs = np.array([crossing_node, partner], dtype=np.int64).T if joint == "spring" else None
     crossings = crossing_node + partner if joint == "spring" else crossing_node
     return network_from_polylines(
-        nodes.positions(),
+        nodes.positions(points),
         rods,
         np.array(fixed),
         np.array(finals),
@@ -294,45 +297,51 @@ def gridshell_network(
     )
 
 
-class _FlatNodes:
-    """Node positions in the flat state (z = 0, m), numbered in the order they are added."""
+class _NewNodes:
+    """The nodes a network adds after its ``first`` (crossing) nodes, numbered in the order
+    they are added: rod ends and, between each two stations of a rod, nodes equally spaced at
+    about an edge apart. Their flat positions (z = 0, m) are computed in one pass at the end."""
 
-    def __init__(self):
-        self._blocks: list[np.ndarray] = []
-        self._count = 0
+    def __init__(self, first: int):
+        self._count = first
+        self._ends: list[tuple[int, np.ndarray]] = []  # (node, xy)
+        self._gaps: list[tuple[int, int, float, float, float, int]] = []
 
-    def add(self, xy) -> np.ndarray:
-        """Add nodes at ``xy`` (k, 2) in m; returns their indices (k,)."""
-        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-        block = np.zeros((len(xy), 3))
-        block[:, :2] = xy
-        self._blocks.append(block)
-        self._count += len(xy)
-        return np.arange(self._count - len(xy), self._count)
+    def end(self, xy) -> int:
+        """A new node at ``xy`` (2,), m: its index."""
+        self._ends.append((self._count, xy))
+        self._count += 1
+        return self._count - 1
 
-    def positions(self) -> np.ndarray:
-        """(N, 3) positions of all nodes added, m."""
-        return np.concatenate([*self._blocks, np.zeros((0, 3))])
+    def rod(self, rod, stations: list[tuple[float, int]], edge: float) -> np.ndarray:
+        """The nodes of ``rod`` in order: its ``stations`` (coordinate along the rod, node) and
+        new nodes between each two, ``ceil(gap / edge)`` edges per gap (at least one)."""
+        out = [stations[0][1]]
+        for (s0, _), (s1, node) in itertools.pairwise(stations):
+            count = max(1, math.ceil((s1 - s0) / edge - 1e-9))  # edges in this gap
+            self._gaps.append((self._count, rod.axis, rod.offset, s0, s1, count))
+            out += range(self._count, self._count + count - 1)
+            out.append(node)
+            self._count += count - 1
+        return np.array(out, dtype=np.int64)
 
-
-def _rod_nodes(rod, stations: list[tuple[float, int]], edge: float, nodes: _FlatNodes):
-    """The nodes of ``rod`` in order: its ``stations`` (coordinate along the rod, node) and new
-    nodes between each two, equally spaced at about ``edge`` (m) apart."""
-    along = np.array([s for s, _ in stations], dtype=float)
-    s0, s1 = along[:-1], along[1:]
-    count = np.maximum(1, np.ceil((s1 - s0) / edge - 1e-9)).astype(np.int64)  # edges per gap
-    inner = count - 1
-    gap = np.repeat(np.arange(len(s0)), inner)
-    step = np.arange(1, len(gap) + 1) - np.repeat(np.cumsum(inner) - inner, inner)
-    xy = np.empty((len(gap), 2))
-    xy[:, rod.axis] = step * ((s1 - s0) / count)[gap] + s0[gap]  # as np.linspace(s0, s1, ...)
-    xy[:, 1 - rod.axis] = rod.offset
-    out = np.empty(len(stations) + len(gap), dtype=np.int64)
-    at_station = np.zeros(len(out), dtype=bool)
-    at_station[np.arange(len(stations)) + np.concatenate([[0], np.cumsum(inner)])] = True
-    out[at_station] = [n for _, n in stations]
-    out[~at_station] = nodes.add(xy)
-    return out
+    def positions(self, first_xy: np.ndarray) -> np.ndarray:
+        """(N, 3) positions of all nodes (m), the first ones at ``first_xy`` (k, 2)."""
+        out = np.zeros((self._count, 3))
+        out[: len(first_xy), :2] = first_xy
+        if self._ends:
+            index, xy = zip(*self._ends, strict=True)
+            out[list(index), :2] = xy
+        if self._gaps:
+            start, axis, offset, s0, s1, count = map(np.array, zip(*self._gaps, strict=True))
+            inner = count - 1
+            gap = np.repeat(np.arange(len(s0)), inner)
+            step = np.arange(1, len(gap) + 1) - np.repeat(np.cumsum(inner) - inner, inner)
+            node = start[gap] + step - 1
+            along = step * ((s1 - s0) / count)[gap] + s0[gap]  # as np.linspace(s0, s1, ...)
+            out[node, axis[gap]] = along
+            out[node, 1 - axis[gap]] = offset[gap]
+        return out
 
 
 def _check_layout(layout: GridLayout) -> None:
