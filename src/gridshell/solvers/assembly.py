@@ -70,7 +70,9 @@ def _column_rows(unknowns, start, elements, j, seen, out, count):
 @njit(cache=True)
 def _csc_pattern(unknowns, n):
     """CSC pattern (indptr, indices, rows sorted in each column) of the Hessian over n unknowns
-    whose elements couple the unknowns of each row of ``unknowns`` (K, d), -1 padded."""
+    whose elements couple the unknowns of each row of ``unknowns`` (K, d), -1 padded. The rows
+    of each column are gathered unsorted, then sorted by one transposition (the pattern is
+    symmetric, and a transposition lists each column's rows in increasing order)."""
     start, elements = _incidence(unknowns, n)
     seen = np.full(n, -1, np.int64)
     scratch = np.empty(n, np.int64)
@@ -78,16 +80,16 @@ def _csc_pattern(unknowns, n):
     for j in range(n):
         indptr[j + 1] = indptr[j] + _column_rows(unknowns, start, elements, j, seen, scratch, 0)
     seen[:] = -1
-    indices = np.empty(indptr[n], np.int64)
+    unsorted = np.empty(indptr[n], np.int64)
     for j in range(n):
-        first = indptr[j]
-        _column_rows(unknowns, start, elements, j, seen, indices, first)
-        for p in range(first + 1, indptr[j + 1]):  # insertion sort: a column holds a few dozen
-            r, q = indices[p], p
-            while q > first and indices[q - 1] > r:
-                indices[q] = indices[q - 1]
-                q -= 1
-            indices[q] = r
+        _column_rows(unknowns, start, elements, j, seen, unsorted, indptr[j])
+    indices = np.empty(indptr[n], np.int64)
+    fill = indptr[:-1].copy()
+    for j in range(n):
+        for p in range(indptr[j], indptr[j + 1]):
+            r = unsorted[p]
+            indices[fill[r]] = j
+            fill[r] += 1
     return indptr, indices
 
 

@@ -12,6 +12,7 @@ search (Armijo) keeps every accepted iterate finite and lower in energy.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -98,24 +99,28 @@ def _descent_step(H, g: np.ndarray, q: np.ndarray, settings: NewtonSettings):
 
 
 def _line_search(objective: Objective, q, phi, g, d, residual, settings: NewtonSettings):
-    """Backtracking (Armijo) along d; returns (q, phi, g, H or None) of the accepted point or
-    None. The full step, usually accepted, is evaluated with its Hessian so the next Newton
-    iteration need not evaluate the same point again."""
+    """Backtracking (Armijo) along d; returns (q, phi, g, H or None, largest |g|) of the
+    accepted point or None. The full step, usually accepted, is evaluated with its Hessian so
+    the next Newton iteration need not evaluate the same point again."""
     slope = float(g @ d)
     alpha = 1.0
     while alpha >= settings.min_step:
         trial = q + alpha * d
         phi_t, g_t, H_t = objective(trial, alpha == 1.0)
-        if np.isfinite(phi_t) and np.all(np.isfinite(g_t)):
+        size = _largest(g_t)  # NaN or inf unless all of g_t is finite
+        if np.isfinite(phi_t) and math.isfinite(size):
             armijo = phi_t <= phi + settings.armijo * alpha * slope
             # at round-off level the energy stalls: accept when the residual still drops
-            stalled = (
-                abs(phi_t - phi) <= 1e-12 * max(1.0, abs(phi)) and np.max(np.abs(g_t)) < residual
-            )
+            stalled = abs(phi_t - phi) <= 1e-12 * max(1.0, abs(phi)) and size < residual
             if armijo or stalled:
-                return trial, phi_t, g_t, H_t
+                return trial, phi_t, g_t, H_t, size
         alpha *= 0.5
     return None
+
+
+def _largest(g: np.ndarray) -> float:
+    """max |g| (0 for an empty g); NaN when g has a NaN."""
+    return float(np.max(np.abs(g))) if g.size else 0.0
 
 
 def minimise(objective: Objective, q0: np.ndarray, settings: NewtonSettings) -> NewtonResult:
@@ -126,11 +131,11 @@ def minimise(objective: Objective, q0: np.ndarray, settings: NewtonSettings) -> 
     refactorised."""
     q = np.array(q0, dtype=float)
     phi, g, H = objective(q, True)
-    if not (np.isfinite(phi) and np.all(np.isfinite(g))):
+    residual = _largest(g)
+    if not (np.isfinite(phi) and math.isfinite(residual)):
         return NewtonResult(q, False, 0, np.inf, "non-finite energy at the starting point")
-    shifted, lu, ratio, residual = 0, None, 1.0, np.inf
+    shifted, lu, previous = 0, None, np.inf
     for it in range(settings.max_iterations + 1):
-        previous, residual = residual, float(np.max(np.abs(g))) if g.size else 0.0
         if residual <= settings.force_tol:
             return NewtonResult(q, True, it, residual, "converged", shifted)
         if it == settings.max_iterations:
@@ -151,7 +156,8 @@ def minimise(objective: Objective, q0: np.ndarray, settings: NewtonSettings) -> 
         accepted = _line_search(objective, q, phi, g, d, residual, settings)
         if accepted is None:
             return NewtonResult(q, False, it, residual, "line search failed", shifted)
-        q, phi, g, H = accepted
+        previous = residual
+        q, phi, g, H, residual = accepted
     return NewtonResult(
         q,
         False,
