@@ -79,16 +79,20 @@ def mirror_orbits(network: RodNetwork, dofmap: DofMap, n_dofs: int) -> MirrorOrb
     x = generic.reshape(-1, 3)
     scale = max(1.0, float(np.abs(network.rest_positions).max()))
     tolerance = SYMMETRY_TOL * scale
-    kept = [(g, perm) for g, perm in group if np.abs(x[perm] - x @ g.T).max() <= tolerance]
-    if len(kept) == 1:
+    mirrors = np.array([g for g, _ in group])  # (G, 3, 3), signed permutations
+    perms = np.array([perm for _, perm in group])  # (G, N)
+    # x[perm] - x g^T for all mirrors at once (exact: each image coordinate is one of x's)
+    kept = np.abs(x[perms] - x @ mirrors.transpose(0, 2, 1)).max(axis=(1, 2)) <= tolerance
+    if kept.sum() == 1:
         return None
-    edges, edge_weights = _representatives(network.edges, kept, network.n_nodes)
-    stencils, stencil_weights = _representatives(network.stencils, kept, network.n_nodes)
+    mirrors, perms = mirrors[kept], perms[kept]
+    edges, edge_weights = _representatives(network.edges, perms, network.n_nodes)
+    stencils, stencil_weights = _representatives(network.stencils, perms, network.n_nodes)
     element_dofs = [node_dofs(network.edges[edges]), node_dofs(network.stencils[stencils])]
     mapped = np.zeros(n_dofs, dtype=bool)
     mapped[dofmap.full] = True
     nodes = np.flatnonzero(~mapped.reshape(-1, 3).all(axis=1))
-    image, source, sign = _dof_images(kept[1:], nodes)
+    image, source, sign = _dof_images(mirrors[1:], perms[1:], nodes)
     return MirrorOrbits(
         edges=edges,
         edge_weights=edge_weights,
@@ -103,35 +107,35 @@ def mirror_orbits(network: RodNetwork, dofmap: DofMap, n_dofs: int) -> MirrorOrb
     )
 
 
-def _dof_images(mirrors, nodes: np.ndarray) -> tuple[np.ndarray, ...]:
-    """(image DOF, source DOF, sign) of the position DOFs of ``nodes`` under each of the
-    signed permutation matrices ``mirrors`` (g, perm): a state the mirrors keep has
-    x[perm[n], a] = sign x[n, b] with g[a, b] = sign the one non-zero of row a."""
-    if not mirrors:
+def _dof_images(
+    mirrors: np.ndarray, perms: np.ndarray, nodes: np.ndarray
+) -> tuple[np.ndarray, ...]:
+    """(image DOF, source DOF, sign) of the position DOFs of ``nodes`` under the signed
+    permutation matrices ``mirrors`` (G, 3, 3) with their node permutations ``perms`` (G, N):
+    a state the mirrors keep has x[perm[n], a] = sign x[n, b] with g[a, b] = sign the one
+    non-zero of row a."""
+    if not len(mirrors):
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0)
-    g = np.array([m for m, _ in mirrors])  # (G, 3, 3)
-    perm = np.array([p for _, p in mirrors])  # (G, N)
-    column = np.argmax(np.abs(g), axis=2)  # (G, 3)
-    sign = np.take_along_axis(g, column[:, :, None], axis=2)[:, :, 0]  # (G, 3)
-    image = 3 * perm[:, nodes][:, :, None] + np.arange(3)  # (G, n, 3)
+    column = np.argmax(np.abs(mirrors), axis=2)  # (G, 3)
+    sign = np.take_along_axis(mirrors, column[:, :, None], axis=2)[:, :, 0]  # (G, 3)
+    image = 3 * perms[:, nodes][:, :, None] + np.arange(3)  # (G, n, 3)
     source = 3 * nodes[None, :, None] + column[:, None, :]
     return image.ravel(), source.ravel(), np.broadcast_to(sign[:, None, :], image.shape).ravel()
 
 
-def _representatives(rows: np.ndarray, kept, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
+def _representatives(rows: np.ndarray, perms: np.ndarray, n_nodes: int):
     """(index of each orbit's first element, orbit size) of the elements with node ``rows``
-    (k, 2 or 3, ordered along a rod) under the mirrors ``kept``; an element and its reverse
-    are one element."""
+    (k, 2 or 3, ordered along a rod) under the mirrors with node permutations ``perms``
+    (G, N), the identity among them; an element and its reverse are one element."""
     if len(rows) == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
     own = _element_keys(rows, n_nodes)
     order = np.argsort(own, kind="stable")
-    perms = np.array([perm for _, perm in kept])  # (G, N)
     keys = _element_keys(perms[:, rows].reshape(-1, rows.shape[1]), n_nodes)
     slot = np.minimum(np.searchsorted(own[order], keys), len(own) - 1)
     if not np.array_equal(own[order][slot], keys):
         raise ValueError("a mirror of the network's group maps an element onto none")
-    first = order[slot].reshape(len(kept), -1).min(axis=0)
+    first = order[slot].reshape(len(perms), -1).min(axis=0)
     size = np.bincount(first, minlength=len(rows))
     representatives = np.flatnonzero(size)  # np.unique(first), without its sort
     return representatives, size[representatives].astype(float)
