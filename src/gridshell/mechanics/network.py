@@ -254,10 +254,13 @@ def gridshell_network(
         list(range(n_crossings, 2 * n_crossings)) if joint == "spring" else crossing_node
     )
     rod_crossings: dict[int, list[tuple[float, int]]] = {r: [] for r in range(len(layout.rods))}
-    for c, (ia, ib) in enumerate(layout.crossings):
-        p = layout.crossing_points[c]
-        rod_crossings[ia].append((p[layout.rods[ia].axis], crossing_node[c]))
-        rod_crossings[ib].append((p[layout.rods[ib].axis], partner[c]))
+    crossed = np.asarray(layout.crossings, dtype=np.int64).reshape(-1, 2)  # (x-rod, y-rod)
+    axis = np.array([rod.axis for rod in layout.rods], dtype=np.int64)
+    # each crossing's coordinate along both its rods, as Python floats (cheap to sort)
+    along = layout.crossing_points[np.arange(len(crossed))[:, None], axis[crossed]]
+    for c, ((ia, ib), (sa, sb)) in enumerate(zip(crossed.tolist(), along.tolist(), strict=True)):
+        rod_crossings[ia].append((sa, crossing_node[c]))
+        rod_crossings[ib].append((sb, partner[c]))
 
     d_x, d_y = layout.spacing
     points = layout.crossing_points  # the positions of the crossing nodes: one or two each
