@@ -71,18 +71,21 @@ def _column_rows(unknowns, start, elements, j, seen, out, count):
 def _csc_pattern(unknowns, n):
     """CSC pattern (indptr, indices, rows sorted in each column) of the Hessian over n unknowns
     whose elements couple the unknowns of each row of ``unknowns`` (K, d), -1 padded. The rows
-    of each column are gathered unsorted, then sorted by one transposition (the pattern is
-    symmetric, and a transposition lists each column's rows in increasing order)."""
+    of each column are gathered unsorted (into room for every element's d² couplings), then
+    sorted by one transposition (the pattern is symmetric, and a transposition lists each
+    column's rows in increasing order)."""
     start, elements = _incidence(unknowns, n)
+    room = 0
+    for e in range(unknowns.shape[0]):
+        valid = 0
+        for a in range(unknowns.shape[1]):
+            valid += unknowns[e, a] >= 0
+        room += valid * valid
     seen = np.full(n, -1, np.int64)
-    scratch = np.empty(n, np.int64)
+    unsorted = np.empty(room, np.int64)
     indptr = np.zeros(n + 1, np.int64)
     for j in range(n):
-        indptr[j + 1] = indptr[j] + _column_rows(unknowns, start, elements, j, seen, scratch, 0)
-    seen[:] = -1
-    unsorted = np.empty(indptr[n], np.int64)
-    for j in range(n):
-        _column_rows(unknowns, start, elements, j, seen, unsorted, indptr[j])
+        indptr[j + 1] = _column_rows(unknowns, start, elements, j, seen, unsorted, indptr[j])
     indices = np.empty(indptr[n], np.int64)
     fill = indptr[:-1].copy()
     for j in range(n):
