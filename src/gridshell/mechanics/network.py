@@ -86,9 +86,8 @@ class RodNetwork:
 
     @property
     def free_nodes(self) -> np.ndarray:
-        mask = np.ones(self.n_nodes, dtype=bool)
-        mask[self.fixed_nodes] = False
-        return np.flatnonzero(mask)
+        """The nodes that are not prescribed, in order (read-only; found once)."""
+        return self.derived("free_nodes", _free_nodes)
 
     def node_rods(self) -> np.ndarray:
         """(N, 2) indices of the (up to two) rods through each node, -1 where none."""
@@ -108,6 +107,14 @@ class RodNetwork:
     def prescribed_positions(self, fraction: float) -> np.ndarray:
         """Positions of the fixed nodes after ``fraction`` (0..1) of the actuation (m)."""
         return self.fixed_start + fraction * (self.fixed_final - self.fixed_start)
+
+
+def _free_nodes(network: RodNetwork) -> np.ndarray:
+    mask = np.ones(network.n_nodes, dtype=bool)
+    mask[network.fixed_nodes] = False
+    free = np.flatnonzero(mask)
+    free.flags.writeable = False
+    return free
 
 
 def network_from_polylines(
