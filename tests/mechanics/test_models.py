@@ -47,7 +47,8 @@ def test_assembled_gradient_and_hessian_match_finite_differences(network, make):
     model.commit(q)  # frames are transported from the state where derivatives are taken
     objective = Potential(model, q)
     x = q[model.free]
-    _, grad, hessian = objective(x, True)
+    _, grad, assemble = objective(x, True)
+    hessian = assemble()  # the objective hands Newton its Hessian as a function
     u, v = rng.standard_normal((2, len(x)))
 
     def energy(y):

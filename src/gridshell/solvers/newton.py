@@ -25,7 +25,8 @@ from gridshell.solvers.linalg import (
     solve_pivoted,
 )
 
-# (q_free, want_hessian) -> (merit, gradient on free DOFs, Hessian on free DOFs or None)
+# (q_free, want_hessian) -> (merit, gradient on free DOFs, Hessian on free DOFs or None); the
+# Hessian may come as a function of no arguments that assembles it, called only when needed
 Objective = Callable[[np.ndarray, bool], tuple[float, np.ndarray, object]]
 
 
@@ -145,7 +146,7 @@ def minimise(objective: Objective, q0: np.ndarray, settings: NewtonSettings) -> 
         if d is None or not g @ d < 0.0:
             if H is None:
                 _, _, H = objective(q, True)
-            d, tries, lu = _descent_step(H, g, q, settings)
+            d, tries, lu = _descent_step(H() if callable(H) else H, g, q, settings)
             shifted += tries > 0
         if d is None:
             return NewtonResult(q, False, it, residual, "no descent direction", shifted)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -27,7 +28,8 @@ class Potential:
 
     ``q_full`` supplies the prescribed DOFs; ``force`` is the external generalised force (N).
     Its gradient is the residual of the equilibrium (or of eq. 14 with inertia).
-    Its Hessian comes in the storage Newton factorises fastest (:meth:`DofAssembler.system`).
+    Its Hessian comes in the storage Newton factorises fastest (:meth:`DofAssembler.system`),
+    as a function that assembles it (Newton does not need every Hessian it could ask for).
     """
 
     def __init__(
@@ -67,5 +69,6 @@ class Potential:
             c = self.inertia.damping
             phi += 0.5 / dt**2 * (m @ dq**2) + 0.5 * c / dt * (m @ step**2)
             grad = grad + m * dq / dt**2 + c * m * step / dt
-        hessian = assembler.system(blocks, self.diagonal) if want_hessian else None
+        # assembled when Newton asks: not after a chord step or at the converged point
+        hessian = partial(assembler.system, blocks, self.diagonal) if want_hessian else None
         return phi, self.model.dofs.reduce(grad), hessian
