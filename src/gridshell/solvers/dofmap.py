@@ -10,6 +10,7 @@ restricted to the symmetric configurations.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 class DofMap:
@@ -56,16 +57,21 @@ class DofMap:
     def restrict(self, q: np.ndarray) -> np.ndarray:
         """Unknowns of the mapped configuration nearest to ``q`` (least squares; exact when q is
         in the range of the map)."""
-        return (
-            np.bincount(self.reduced, weights=self.coef * q[self.full], minlength=self.n_reduced)
-            / self._norm
-        )
+        return self.reduce(q) / self._norm
 
     def reduce(self, gradient: np.ndarray) -> np.ndarray:
         """Gradient with respect to the unknowns (transpose of the map)."""
-        return np.bincount(
-            self.reduced, weights=self.coef * gradient[self.full], minlength=self.n_reduced
-        )
+        return _transpose(self.full, self.reduced, self.coef, self.n_reduced, gradient)
+
+
+@njit(cache=True)
+def _transpose(full, reduced, coef, n_reduced, values):
+    """S^T values: out[reduced[i]] += coef[i] values[full[i]] in the order of i, as
+    np.bincount(reduced, weights=coef * values[full]) sums (one pass, no temporaries)."""
+    out = np.zeros(n_reduced)
+    for i in range(full.shape[0]):
+        out[reduced[i]] += coef[i] * values[full[i]]
+    return out
 
 
 def node_dofs(nodes: np.ndarray) -> np.ndarray:
