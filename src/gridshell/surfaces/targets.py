@@ -351,11 +351,8 @@ class Target:
         to_rim = np.linalg.norm(p - on_rim, axis=1)
         on_chart = self._chart_projector.project(p, to_rim <= _ON_RIM * max(rim))
         to_chart = np.linalg.norm(p - on_chart, axis=1)
-        rim_nearer = (to_rim < to_chart) | np.isnan(to_chart)
-        return (
-            np.where(rim_nearer[:, None], on_rim, on_chart),
-            np.where(rim_nearer, to_rim, to_chart),
-        )
+        by_rim = (to_rim < to_chart) | np.isnan(to_chart)  # the rim is nearer
+        return np.where(by_rim[:, None], on_rim, on_chart), np.where(by_rim, to_rim, to_chart)
 
     @cached_property
     def _chart_projector(self) -> ChartProjector:
