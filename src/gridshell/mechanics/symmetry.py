@@ -27,6 +27,7 @@ naturally straight and untwisted).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import partial
 
 import numpy as np
@@ -42,6 +43,11 @@ CANDIDATES = [
     for sx in (1.0, -1.0)
     for sy in (1.0, -1.0)
 ]
+#: _PRODUCT[a][b]: the index in CANDIDATES of CANDIDATES[a] @ CANDIDATES[b] (the identity is 0)
+_PRODUCT = [
+    [next(k for k, c in enumerate(CANDIDATES) if np.array_equal(a @ b, c)) for b in CANDIDATES]
+    for a in CANDIDATES
+]
 
 
 def _value_classes(values: np.ndarray, tol: float) -> np.ndarray:
@@ -53,14 +59,15 @@ def _value_classes(values: np.ndarray, tol: float) -> np.ndarray:
     return classes
 
 
-def _node_permutations(rest: np.ndarray, mirrors: list[np.ndarray], tol: float) -> list:
-    """perm[n] = node within ``tol`` of g (rest position of n), or None where g does not map
-    nodes to nodes, for every signed permutation matrix g in ``mirrors``.
+def _node_matcher(rest: np.ndarray, tol: float) -> Callable[[np.ndarray], np.ndarray | None]:
+    """A function of a signed permutation matrix g: perm[n] = node within ``tol`` of g (rest
+    position of n), or None where g does not map nodes to nodes.
 
     A mirror image's coordinates are (exactly) node coordinates or their negatives, so nodes
     are matched by the classes (:func:`_value_classes`) of their signed coordinates: a node
     within ``tol`` of an image has its classes. Where two nodes share their classes (coincident
-    or nearly coincident nodes) a KD-tree finds the nearest node instead.
+    or nearly coincident nodes) a KD-tree finds the nearest node instead. The classes are found
+    once, for every g asked about.
     """
     n = len(rest)
     classes = _value_classes(np.concatenate([rest.T, -rest.T]).ravel(), tol).reshape(6, n)
@@ -74,24 +81,27 @@ def _node_permutations(rest: np.ndarray, mirrors: list[np.ndarray], tol: float) 
     sorted_keys = own[order]
     if count**3 >= np.iinfo(np.int64).max or np.any(sorted_keys[1:] == sorted_keys[:-1]):
         tree = cKDTree(rest)
-        found = [tree.query(rest @ g.T) for g in mirrors]
-        return [perm if dist.max() <= tol else None for dist, perm in found]
-    out = []
-    for g in mirrors:
+
+        def nearest(g: np.ndarray) -> np.ndarray | None:
+            dist, perm = tree.query(rest @ g.T)
+            return perm if dist.max() <= tol else None
+
+        return nearest
+
+    def match(g: np.ndarray) -> np.ndarray | None:
         source = np.argmax(np.abs(g), axis=1)  # image coordinate a is g[a, source[a]] * x[source]
         image = keys(source + 3 * (g[np.arange(3), source] < 0))
         # the images' keys are the nodes' (unique) keys permuted exactly when g maps nodes to
         # nodes: then the node with the k-th smallest image key goes to the k-th smallest node
         by_image = np.argsort(image, kind="stable")
         if not np.array_equal(image[by_image], sorted_keys):
-            out.append(None)
-            continue
+            return None
         perm = np.empty(n, dtype=order.dtype)
         perm[by_image] = order
-        out.append(
-            perm if np.linalg.norm(rest[perm] - rest @ g.T, axis=1).max(initial=0) <= tol else None
-        )
-    return out
+        distance = np.linalg.norm(rest[perm] - rest @ g.T, axis=1).max(initial=0)
+        return perm if distance <= tol else None
+
+    return match
 
 
 def _element_keys(rows: np.ndarray, n_nodes: int) -> np.ndarray:
@@ -130,19 +140,40 @@ def symmetry_group(network: RodNetwork, tol: float = 1e-9) -> list[tuple[np.ndar
 
 def _find_group(network: RodNetwork, tol: float) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
     """The candidate mirrors that map nodes onto nodes, elements onto elements and prescribed
-    ends onto prescribed ends, ``tol`` relative to the network's size (at least 1 m)."""
+    ends onto prescribed ends, ``tol`` relative to the network's size (at least 1 m).
+
+    Once the identity passes (it fails where coincident nodes make node matching ambiguous:
+    spring joints), the mirrors found form a group, so a candidate is tested only when those
+    found so far do not decide it: a product of two found mirrors is one too (its node
+    permutation is the product of theirs), and a candidate that failed fails on its whole
+    coset (were g h found for a found h, so would g). On a symmetric design three of the
+    eight candidates are tested.
+    """
     scale = max(1.0, np.abs(network.rest_positions).max())
     n = network.n_nodes
     keys = [_element_keys(rows, n) for rows in (network.edges, network.stencils)]
-    group = []
-    for g, perm in zip(
-        CANDIDATES,
-        _node_permutations(network.rest_positions, CANDIDATES, tol * scale),
-        strict=True,
-    ):
-        if perm is not None and _is_symmetry(network, g, perm, keys, tol * scale):
-            perm.setflags(write=False)
-            group.append((g, perm))
+    node_permutation = _node_matcher(network.rest_positions, tol * scale)
+    perms: dict[int, np.ndarray] = {}  # candidate index -> node permutation, of those found
+    failed: list[int] = []
+    for c, g in enumerate(CANDIDATES):
+        if 0 in perms and (c in perms or any(_PRODUCT[f][h] == c for f in failed for h in perms)):
+            continue
+        perm = node_permutation(g)
+        if perm is None or not _is_symmetry(network, g, perm, keys, tol * scale):
+            failed.append(c)
+            continue
+        perms[c] = perm
+        while 0 in perms:  # close the group under products
+            new = {
+                _PRODUCT[a][b]: (a, b) for a in perms for b in perms if _PRODUCT[a][b] not in perms
+            }
+            if not new:
+                break
+            for k, (a, b) in new.items():
+                perms[k] = perms[a][perms[b]]
+    group = [(CANDIDATES[c], perms[c]) for c in sorted(perms)]
+    for _, perm in group:
+        perm.setflags(write=False)
     return tuple(group)
 
 
