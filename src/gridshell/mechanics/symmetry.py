@@ -28,7 +28,7 @@ naturally straight and untwisted).
 from __future__ import annotations
 
 from collections.abc import Callable
-from functools import partial
+from functools import cache, partial
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -179,7 +179,17 @@ def _find_group(network: RodNetwork, tol: float) -> tuple[tuple[np.ndarray, np.n
 
 def _fixed_space(stabiliser: np.ndarray) -> np.ndarray:
     """Orthonormal basis of the vectors all mirrors in ``stabiliser`` (k, 3, 3) leave
-    unchanged, as the columns of a (3, 3) array padded with zero columns."""
+    unchanged, as the columns of a (3, 3) array padded with zero columns (read-only: found
+    once per set of signed permutation matrices, of which there are few)."""
+    exact = np.asarray(stabiliser, dtype=np.int8)
+    if not np.array_equal(exact, stabiliser):
+        raise ValueError("mirrors must be signed permutation matrices (entries 0 and +-1)")
+    return _fixed_space_of(exact.tobytes())
+
+
+@cache
+def _fixed_space_of(stabiliser_bytes: bytes) -> np.ndarray:
+    stabiliser = np.frombuffer(stabiliser_bytes, dtype=np.int8).reshape(-1, 3, 3).astype(float)
     projector = stabiliser.mean(axis=0)
     basis = []
     for e in np.eye(3):
@@ -190,6 +200,7 @@ def _fixed_space(stabiliser: np.ndarray) -> np.ndarray:
             basis.append(v / np.linalg.norm(v))
     out = np.zeros((3, 3))
     out[:, : len(basis)] = np.array(basis).T.reshape(3, -1)
+    out.setflags(write=False)
     return out
 
 
