@@ -66,7 +66,8 @@ def factor_solve_time(
             symmetric_dofmap(result.network, model.free, symmetry_group(result.network))
         )
     q = result.positions.ravel().copy()
-    _, grad, hessian = Potential(model, q)(model.dofs.restrict(q), True)
+    _, grad, assemble = Potential(model, q)(model.dofs.restrict(q), True)
+    hessian = assemble()
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
