@@ -146,8 +146,8 @@ def _find_group(network: RodNetwork, tol: float) -> tuple[tuple[np.ndarray, np.n
     spring joints), the mirrors found form a group, so a candidate is tested only when those
     found so far do not decide it: a product of two found mirrors is one too (its node
     permutation is the product of theirs), and a candidate that failed fails on its whole
-    coset (were g h found for a found h, so would g). On a symmetric design three of the
-    eight candidates are tested.
+    coset (were g h found for a found h, so would g). On a symmetric design four of the
+    eight candidates (the identity among them) are tested.
     """
     scale = max(1.0, np.abs(network.rest_positions).max())
     n = network.n_nodes
