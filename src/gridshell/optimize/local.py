@@ -46,6 +46,7 @@ from gridshell.optimize.evaluation import (
     check_result,
 )
 from gridshell.simulation import equilibrium_sensitivity, output_gradients, simulate
+from gridshell.solvers.linalg import single_threaded_blas
 
 logger = logging.getLogger(__name__)
 
@@ -204,6 +205,7 @@ class LocalStart:
     simulation_time: float
 
 
+@single_threaded_blas
 def local_start(
     target,
     n: int,
@@ -216,7 +218,8 @@ def local_start(
     """SLSQP from ``genes`` with the search's fitness ``settings`` (its resolution; rod loops
     always rejected) for at most ``max_iterations`` iterations; the best valid evaluation (by
     eq. (22)), else the one nearest to validity (graded value), else ``genes`` itself when it
-    cannot be simulated (module docstring)."""
+    cannot be simulated (module docstring). BLAS runs on one thread, as in a design run: SLSQP
+    follows round-off."""
     started = time.perf_counter()
     points = DesignPoints(target, n, replace(settings, reject_loops=True), lower, upper)
     points(np.clip((genes - lower) / (upper - lower), 0.0, 1.0))
