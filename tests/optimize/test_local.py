@@ -1,6 +1,8 @@
 """The local start: SLSQP at the search resolution from the area-based initial chromosome,
 which breaks the rod-loop bound, to a valid design the optimiser starts from."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -9,7 +11,14 @@ from gridshell.design.initial_guess import initial_genes
 from gridshell.io import read_dataset
 from gridshell.optimize.cmaes import CMAESSettings
 from gridshell.optimize.evaluation import OK, FitnessSettings, evaluate_genes
-from gridshell.optimize.local import local_start
+from gridshell.optimize.local import (
+    GROUND_SCALE,
+    STAGES,
+    DesignPoints,
+    Relaxation,
+    continuation,
+    local_start,
+)
 from gridshell.optimize.run import run_design
 from gridshell.optimize.run_settings import gene_bounds
 from gridshell.simulation import SimulationSettings
@@ -73,3 +82,51 @@ def test_a_run_scores_it_first_and_records_it(started, tmp_path):
     search_and_final = outcome.optimizer_simulations + 1
     assert outcome.n_simulations == search_and_final + started.n_simulations
     assert "local_start_iterations" in history.attrs["settings"]
+
+
+def _start(strain_ks=0.01, loop_ks=1.0, z_min=0.0):
+    """The outputs :func:`continuation` reads of a start point."""
+    return SimpleNamespace(strain_ks=strain_ks, loop_ks=loop_ks, z_min=z_min)
+
+
+def test_the_continuation_tightens_what_the_start_breaks_to_the_true_limits():
+    stages = continuation(_start(strain_ks=0.04, loop_ks=16.0, z_min=-0.2), 0.01, 41)
+    assert len(stages) == STAGES
+    assert [iterations for _, iterations in stages] == [10, 10, 10, 11]
+    assert stages[-1][0] == Relaxation()
+    strain = [r.strain for r, _ in stages]
+    np.testing.assert_allclose(strain, 4.0 ** (1 - np.arange(1, STAGES + 1) / STAGES))
+    np.testing.assert_allclose([r.loop for r, _ in stages], np.square(strain))
+    np.testing.assert_allclose([r.depth for r, _ in stages], [0.15, 0.1, 0.05, 0.0])
+
+
+def test_the_continuation_relaxes_only_what_the_start_breaks():
+    stages = continuation(_start(strain_ks=0.005, loop_ks=3.0, z_min=0.1), 0.01, 8)
+    assert all(r.strain == 1.0 and r.depth == 0.0 for r, _ in stages)
+    assert stages[0][0].loop == pytest.approx(3.0**0.75)
+
+
+def test_a_start_within_the_limits_or_without_gradients_is_not_relaxed():
+    assert continuation(_start(), 0.01, 40) == [(Relaxation(), 40)]
+    assert continuation(None, 0.01, 40) == [(Relaxation(), 40)]
+
+
+def test_fewer_iterations_than_stages_give_one_stage_each():
+    stages = continuation(_start(strain_ks=0.02), 0.01, 2)
+    assert [iterations for _, iterations in stages] == [1, 1]
+    assert stages[0][0].strain == pytest.approx(np.sqrt(2.0)) and stages[1][0] == Relaxation()
+
+
+def test_a_relaxation_shifts_the_constraints_and_scales_their_gradients():
+    points = DesignPoints(TARGET, 5, SEARCH, LOWER, UPPER)
+    u = np.clip((INITIAL - LOWER) / (UPPER - LOWER), 0.0, 1.0)
+    g = points(u)
+    exact, d_exact = points.constraints(u), points.constraint_gradients(u)
+    points.relaxation = Relaxation(strain=2.0, loop=5.0, depth=0.05)
+    relaxed, d_relaxed = points.constraints(u), points.constraint_gradients(u)
+    limit = SEARCH.strain_limit
+    np.testing.assert_allclose(relaxed[0], (2 * limit - g.strain_ks) / (2 * limit))
+    np.testing.assert_allclose(relaxed[1], (5.0 - g.loop_ks) / 5.0)
+    np.testing.assert_allclose(relaxed[2], exact[2] + 0.05 / GROUND_SCALE)
+    np.testing.assert_allclose(d_relaxed, d_exact / np.array([2.0, 5.0, 1.0])[:, None])
+    assert exact[1] < 0 < relaxed[1]  # the start breaks the loop bound, not five times it

@@ -27,6 +27,18 @@ it still explores: started at the local optimum, CMA-ES stayed in its basin). It
 deterministic: every seed gets the same one. The study's configuration runs 40
 iterations (``search.local_start_iterations``); :func:`gridshell.optimize.run.run_design` and
 ``gridshell design`` run none unless asked (the paper's method).
+
+**Constraint continuation.** SLSQP started far outside the limits can stop there: from the
+26-rod Gaussian's initial chromosome (strain 2.6 times the limit, stations 34 % of R_eq from
+the target, 6.8 times the loop bound) it ended after 203 simulations at 1.7 % strain with
+loops of 29 % of R_eq. When plain SLSQP finds no valid design, the local start runs it again
+from the start, with the constraints tightened over ``STAGES`` stages
+(:func:`continuation`): each limit the start breaks is relaxed to its value there raised to
+a power that falls linearly to 0 (the strain and loop ratios) or scaled by a factor that
+does (the depth below the ground), and each stage runs its share of the iterations from the
+best evaluation so far; the last stage has the true limits. On the 26-rod Gaussian it ends
+valid. It is not the first choice because it does not always win: from the 22-rod
+Gaussian's start plain SLSQP ends valid and the continuation stalls 0.1 mm below the ground.
 """
 
 from __future__ import annotations
@@ -62,6 +74,19 @@ GROUND_SCALE = 0.01
 #: start, and the line search seldom finds its way back.
 FIRST_STEP = 0.1
 
+#: Stages of the local start's constraint continuation (module docstring).
+STAGES = 4
+
+
+@dataclass(frozen=True)
+class Relaxation:
+    """How far a stage relaxes the constraints: ``strain`` and ``loop`` multiply the strain
+    limit and the rod-loop bound (>= 1), ``depth`` (m, >= 0) is admitted below the ground."""
+
+    strain: float = 1.0
+    loop: float = 1.0
+    depth: float = 0.0
+
 
 class DesignPoints:
     """Simulations of scaled genes ``u`` (cached) with ``settings`` (their resolution), with
@@ -81,6 +106,7 @@ class DesignPoints:
         self.differentiable: list[tuple[float, np.ndarray]] = []  # (graded value, u)
         self.last = 1.0
         self.n_simulations = 0
+        self.relaxation = Relaxation()
 
     def __call__(self, u: np.ndarray):
         key = np.asarray(u, dtype=float).tobytes()
@@ -135,27 +161,37 @@ class DesignPoints:
         return (g.d_station_fitness if station else g.d_fitness) * self.span
 
     def constraints(self, u):
-        g, limit = self(u), self.settings.strain_limit
+        g, r = self(u), self.relaxation
         if g is None:
             return -np.ones(3)
-        return np.array([(limit - g.strain_ks) / limit, 1.0 - g.loop_ks, g.z_min / GROUND_SCALE])
+        limit = self.settings.strain_limit * r.strain
+        return np.array(
+            [
+                (limit - g.strain_ks) / limit,
+                (r.loop - g.loop_ks) / r.loop,
+                (g.z_min + r.depth) / GROUND_SCALE,
+            ]
+        )
 
     def constraint_gradients(self, u):
-        g, limit = self(u), self.settings.strain_limit
+        g, r = self(u), self.relaxation
         if g is None:
             return np.zeros((3, len(u)))
+        limit = self.settings.strain_limit * r.strain
         return np.array(
             [
                 -g.d_strain_ks * self.span / limit,
-                -g.d_loop_ks * self.span,
+                -g.d_loop_ks * self.span / r.loop,
                 g.d_z_min * self.span / GROUND_SCALE,
             ]
         )
 
 
 def best_index(points: DesignPoints) -> int:
-    """The best valid evaluation (eq. 22), else the one nearest to validity (graded value)."""
-    return int(np.argmin(np.where(np.isfinite(points.values), points.values, points.graded)))
+    """The best valid evaluation (eq. 22), else the one nearest to validity (graded value: an
+    infeasible design's graded value can lie below a valid one's eq. (22))."""
+    values = np.asarray(points.values)
+    return int(np.argmin(values if np.isfinite(values).any() else points.graded))
 
 
 def best_point(points: DesignPoints) -> tuple[float, np.ndarray]:
@@ -192,6 +228,30 @@ def slsqp(points: DesignPoints, max_iterations: int, tolerance: float) -> None:
             return
 
 
+def continuation(start, strain_limit: float, max_iterations: int) -> list[tuple[Relaxation, int]]:
+    """The stages of the local start and their SLSQP iterations, from the output gradients
+    ``start`` of its first point (:class:`~gridshell.simulation.outputs.OutputGradients`, None
+    when it has none): stage ``k`` of ``K = min(STAGES, max_iterations)`` relaxes the strain
+    and loop ratios ``rho >= 1`` the start has to ``rho ** (1 - k / K)`` and admits
+    ``1 - k / K`` of its depth below the ground, so the last stage is exact; the iterations are
+    split evenly, the later stages getting the remainder. One exact stage when the start
+    breaks no limit or has no gradients to relax from."""
+    if start is None:
+        return [(Relaxation(), max_iterations)]
+    strain = max(1.0, start.strain_ks / strain_limit)
+    loop = max(1.0, start.loop_ks)
+    depth = max(0.0, -start.z_min)
+    if (strain, loop, depth) == (1.0, 1.0, 0.0):
+        return [(Relaxation(), max_iterations)]
+    count = max(1, min(STAGES, max_iterations))
+    base, extra = divmod(max_iterations, count)
+    stages = []
+    for k in range(count):
+        t = 1.0 - (k + 1) / count
+        stages.append((Relaxation(strain**t, loop**t, depth * t), base + (k >= count - extra)))
+    return stages
+
+
 @dataclass(frozen=True)
 class LocalStart:
     """The outcome of :func:`local_start`: the chromosome the optimiser starts from
@@ -216,23 +276,35 @@ def local_start(
     max_iterations: int,
 ) -> LocalStart:
     """SLSQP from ``genes`` with the search's fitness ``settings`` (its resolution; rod loops
-    always rejected) for at most ``max_iterations`` iterations; the best valid evaluation (by
-    eq. (22)), else the one nearest to validity (graded value), else ``genes`` itself when it
-    cannot be simulated (module docstring). BLAS runs on one thread, as in a design run: SLSQP
-    follows round-off."""
+    always rejected) for at most ``max_iterations`` iterations, and when that finds no valid
+    design the constraint continuation (:func:`continuation`) from ``genes`` for as many more;
+    the best valid evaluation (by eq. (22)), else the one nearest to validity (graded value),
+    else ``genes`` itself when it cannot be simulated (module docstring). BLAS runs on one
+    thread, as in a design run: SLSQP follows round-off."""
     started = time.perf_counter()
-    points = DesignPoints(target, n, replace(settings, reject_loops=True), lower, upper)
-    points(np.clip((genes - lower) / (upper - lower), 0.0, 1.0))
+    settings = replace(settings, reject_loops=True)
+    u = np.clip((genes - lower) / (upper - lower), 0.0, 1.0)
+    points = DesignPoints(target, n, settings, lower, upper)
+    first = points(u)
     if not points.rows:
         why = "GC1-GC6 or reachability fail: not simulated"
         return LocalStart(np.array(genes), np.inf, why, 0, time.perf_counter() - started)
     slsqp(points, max_iterations, TOLERANCE)
-    best = best_index(points)
+    phases = [points]
+    if not points.any_valid and first is not None:
+        staged = DesignPoints(target, n, settings, lower, upper)
+        staged(u)
+        for relaxation, iterations in continuation(first, settings.strain_limit, max_iterations):
+            staged.relaxation = relaxation
+            slsqp(staged, iterations, TOLERANCE)
+        phases.append(staged)
+    chosen = min(phases, key=lambda p: (not p.any_valid, p.graded[best_index(p)]))
+    best = best_index(chosen)
     outcome = LocalStart(
-        genes=np.array(points.rows[best]),
-        fitness=float(points.values[best]),
-        reason=points.reasons[best],
-        n_simulations=points.n_simulations,
+        genes=np.array(chosen.rows[best]),
+        fitness=float(chosen.values[best]),
+        reason=chosen.reasons[best],
+        n_simulations=sum(p.n_simulations for p in phases),
         simulation_time=time.perf_counter() - started,
     )
     logger.info(
@@ -242,4 +314,6 @@ def local_start(
         outcome.n_simulations,
         points.reasons[0],
     )
+    if len(phases) > 1:
+        logger.info("local start: constraint continuation after plain SLSQP found no valid design")
     return outcome
