@@ -69,6 +69,15 @@ def test_graded_values_rank_infeasible_designs_by_stage_behind_feasible_ones():
     assert np.all(np.isfinite(graded))
 
 
+def test_a_rod_angle_at_zero_is_named_and_graded_finitely():
+    at_zero = TABLE2.genes.copy()
+    at_zero[3] = 0.0  # theta_x3: GC2 puts rod x3 at an infinite radius, its offset at inf m
+    fitness, reasons, ran = evaluator().evaluate(at_zero)
+    assert fitness[0] == np.inf and ran == 0
+    assert reasons[0].startswith("GC2a: rod x3 sits at inf m")
+    assert evaluator().graded_fitness(at_zero[None])[0] == STAGE_PENALTY["constraints"] + 1.0
+
+
 def test_a_valid_design_scores_eq22_of_its_simulation(counted):
     fitness, reasons, ran = evaluator().evaluate(TABLE2.genes)
     expected = simulate(TABLE2, FAST).fit.fitness

@@ -108,7 +108,7 @@ class QuarterGeometry:
 
     def x_offsets(self) -> np.ndarray:
         """y coordinate of each quarter x-rod, ``R_xi sin(theta_xi)`` (m)."""
-        return self.R_x * np.sin(self.theta_x)
+        return _offsets(self.R_x, np.sin(self.theta_x))
 
     def x_half_lengths(self) -> np.ndarray:
         """Half length of each quarter x-rod, ``R_xi cos(theta_xi)`` (m)."""
@@ -116,7 +116,7 @@ class QuarterGeometry:
 
     def y_offsets(self) -> np.ndarray:
         """x coordinate of each quarter y-rod, ``R_yk cos(theta_yk)`` (m)."""
-        return self.R_y * np.cos(self.theta_y)
+        return _offsets(self.R_y, np.cos(self.theta_y))
 
     def y_half_lengths(self) -> np.ndarray:
         """Half length of each quarter y-rod, ``R_yk sin(theta_yk)`` (m)."""
@@ -138,6 +138,13 @@ def _as_genes(genes, n: int, symmetric: bool) -> np.ndarray:
         listing = ", ".join(f"{names[i]}={g[i]}" for i in np.flatnonzero(bad))
         raise ValueError(f"genes must be finite numbers, got {listing}")
     return g
+
+
+def _offsets(radii: np.ndarray, factors: np.ndarray) -> np.ndarray:
+    """Rod offsets ``radii * factors`` (m); +inf for the infinite radius GC2 gives a rod whose
+    angle cannot reach its offset (the product would be inf * 0 = nan, which passes GC2)."""
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isinf(radii), np.inf, radii * factors)
 
 
 def _radii_from_spacing(R1: float, R2: float, spacing: float, sines: np.ndarray) -> np.ndarray:

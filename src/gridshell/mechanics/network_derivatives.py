@@ -156,7 +156,7 @@ def gradient_rest_derivatives(
 
 def _first_order_steps(slack: np.ndarray, rate: np.ndarray) -> np.ndarray:
     """(events, G) gene changes |slack| / |rate| that bring each slack to zero (inf if never)."""
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):  # the masked 0 / 0 of np.where
         return np.where(rate != 0.0, np.abs(slack)[:, None] / np.abs(rate), np.inf)
 
 

@@ -177,8 +177,8 @@ class Evaluation(NamedTuple):
 
 
 def _reject(stage: str, reason: str, measure: float = 0.0, simulated: bool = False) -> Evaluation:
-    m = max(float(measure), 0.0)
-    return Evaluation(np.inf, reason, STAGE_PENALTY[stage] + m / (1.0 + m), simulated)
+    m = max(float(measure), 0.0)  # m / (1 + m) written so that m = inf gives 1, not nan
+    return Evaluation(np.inf, reason, STAGE_PENALTY[stage] + 1.0 - 1.0 / (1.0 + m), simulated)
 
 
 def check_design(design: Design, settings: FitnessSettings) -> Evaluation | None:
