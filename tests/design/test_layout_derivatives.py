@@ -64,9 +64,10 @@ def test_stencil_agrees_with_a_two_point_difference_of_another_step():
 
 
 def test_a_crossing_that_appears_within_the_stencil_is_refused():
-    """Rod x1 ends 1e-5 m past rod y3's offset: a step of -2e-4 in R_x1 loses two crossings."""
+    """Rod x1 ends 1e-5 m past rod y3's offset: a step of -1e-4 in R_x1 loses two crossings."""
     design = paper_design("hemisphere")
     genes = design.genes.copy()
     genes[0] = 2 * design.layout.spacing[1] + 1e-5
-    with pytest.raises(TopologyChangeError, match="R_x1"):
+    with pytest.raises(TopologyChangeError, match="R_x1") as refused:
         layout_derivatives(Design(design.target, design.n, genes))
+    assert refused.value.gene == 0 and refused.value.change == pytest.approx(-1e-4)

@@ -17,6 +17,7 @@ from gridshell.optimize.local import (
     DesignPoints,
     Relaxation,
     continuation,
+    first_point,
     local_start,
 )
 from gridshell.optimize.run import run_design
@@ -130,3 +131,17 @@ def test_a_relaxation_shifts_the_constraints_and_scales_their_gradients():
     np.testing.assert_allclose(relaxed[2], exact[2] + 0.05 / GROUND_SCALE)
     np.testing.assert_allclose(d_relaxed, d_exact / np.array([2.0, 5.0, 1.0])[:, None])
     assert exact[1] < 0 < relaxed[1]  # the start breaks the loop bound, not five times it
+
+
+def test_a_first_point_on_a_topology_change_is_moved_off_it():
+    """The 18-rod Gaussian's area-based chromosome has theta_x5 where a crossing appears."""
+    target, n = paper_target("gaussian"), 9
+    lower, upper = gene_bounds(gene_names(n, target.symmetric), SEARCH.constraints)
+    u = np.clip((initial_genes(target, n) - lower) / (upper - lower), 0.0, 1.0)
+    points = DesignPoints(target, n, SEARCH, lower, upper)
+    assert points(u) is None and points.topology_change.gene == 5
+    change = points.topology_change.change
+    first, moved = first_point(points, u)
+    assert first is not None and points.topology_change is None
+    assert np.flatnonzero(moved != u).tolist() == [5]
+    assert (moved[5] - u[5]) * points.span[5] == pytest.approx(-3.0 * change)

@@ -35,7 +35,12 @@ STEP = 1e-4
 
 class TopologyChangeError(ValueError):
     """The layout or network changes topology within the step a derivative needs: the rest
-    geometry, hence the equilibrium, is not differentiable there."""
+    geometry, hence the equilibrium, is not differentiable there. ``gene`` (its index) and
+    ``change`` (the signed gene change, m or rad, at which it differs) say where, when known."""
+
+    def __init__(self, message: str, gene: int | None = None, change: float = 0.0):
+        super().__init__(message)
+        self.gene, self.change = gene, change
 
 
 @dataclass(frozen=True)
@@ -94,10 +99,13 @@ def layout_derivatives(design: Design, step: float = STEP) -> LayoutDerivatives:
                     design.final_angle_reading,
                 )
                 if not np.array_equal(moved.crossings, layout.crossings):
+                    change = sign * multiple * step
                     raise TopologyChangeError(
                         f"gene {name} = {design.genes[i]:.6g}: the set of rod crossings "
-                        f"changes within {sign * multiple * step:+.1g} of it; the layout is "
-                        "not differentiable there"
+                        f"changes within {change:+.1g} of it; the layout is "
+                        "not differentiable there",
+                        gene=i,
+                        change=change,
                     )
                 pair.append(_quantities(moved))
             differences.append(pair[0] - pair[1])

@@ -77,6 +77,9 @@ FIRST_STEP = 0.1
 #: Stages of the local start's constraint continuation (module docstring).
 STAGES = 4
 
+#: Moves of the local start's first point off topology changes (:func:`first_point`).
+START_MOVES = 4
+
 
 @dataclass(frozen=True)
 class Relaxation:
@@ -107,6 +110,7 @@ class DesignPoints:
         self.last = 1.0
         self.n_simulations = 0
         self.relaxation = Relaxation()
+        self.topology_change: TopologyChangeError | None = None  # of the last simulation
 
     def __call__(self, u: np.ndarray):
         key = np.asarray(u, dtype=float).tobytes()
@@ -123,6 +127,7 @@ class DesignPoints:
             return None  # GC1-GC6 or reachability: no simulation
         result = simulate(design, self.settings.simulation)
         self.n_simulations += 1
+        self.topology_change = None
         verdict = check_result(result, self.settings)
         self.rows.append(genes)
         self.scaled.append(u)
@@ -137,6 +142,8 @@ class DesignPoints:
             )
         except (TopologyChangeError, ValueError) as exc:
             logger.debug("no sensitivities at this point: %s", exc)
+            if isinstance(exc, TopologyChangeError):
+                self.topology_change = exc
             return None
         self.differentiable.append((verdict.graded, u))
         return gradients
@@ -200,13 +207,17 @@ def best_point(points: DesignPoints) -> tuple[float, np.ndarray]:
     return float(points.values[best]), points.scaled[best]
 
 
-def slsqp(points: DesignPoints, max_iterations: int, tolerance: float) -> None:
-    """SLSQP (module docstring) from the best evaluation of ``points`` (:func:`best_point`),
-    started again from the best valid evaluation while a run ends with a better one and
-    iterations of ``max_iterations`` remain (``tolerance``: its ``ftol``): SLSQP often
-    stops early, where a step met a point without gradients or its merit function stalled."""
+def slsqp(
+    points: DesignPoints, max_iterations: int, tolerance: float, start: np.ndarray | None = None
+) -> None:
+    """SLSQP (module docstring) from the scaled genes ``start`` (None: the best evaluation of
+    ``points``, :func:`best_point`), started again from the best valid evaluation while a run
+    ends with a better one and iterations of ``max_iterations`` remain (``tolerance``: its
+    ``ftol``): SLSQP often stops early, where a step met a point without gradients or its
+    merit function stalled."""
     remaining = max_iterations
-    best, start = best_point(points)
+    best, found = best_point(points)
+    start = found if start is None else start
     while remaining > 0:
         length = float(np.linalg.norm(points.objective_gradient(start)))
         scale = FIRST_STEP / length if length > 0 else 1.0
@@ -226,6 +237,22 @@ def slsqp(points: DesignPoints, max_iterations: int, tolerance: float) -> None:
         best, start = best_point(points)
         if not best < previous - tolerance:
             return
+
+
+def first_point(points: DesignPoints, u: np.ndarray) -> tuple[object, np.ndarray]:
+    """Simulate the scaled genes ``u`` and return their output gradients (None without) and
+    the point; when the layout changes topology within the derivative stencil, the gene that
+    changes it steps three times that change away, up to ``START_MOVES`` times: the 18-rod
+    Gaussian's area-based chromosome has a rod angle where a crossing appears, and SLSQP
+    stops at once at a point without gradients."""
+    for _ in range(START_MOVES):
+        first, change = points(u), points.topology_change
+        if first is not None or change is None or change.gene is None:
+            return first, u
+        u = u.copy()
+        i = change.gene
+        u[i] = np.clip(u[i] - 3.0 * change.change / points.span[i], 0.0, 1.0)
+    return points(u), u
 
 
 def continuation(start, strain_limit: float, max_iterations: int) -> list[tuple[Relaxation, int]]:
@@ -285,18 +312,19 @@ def local_start(
     settings = replace(settings, reject_loops=True)
     u = np.clip((genes - lower) / (upper - lower), 0.0, 1.0)
     points = DesignPoints(target, n, settings, lower, upper)
-    first = points(u)
+    first, u = first_point(points, u)
     if not points.rows:
         why = "GC1-GC6 or reachability fail: not simulated"
         return LocalStart(np.array(genes), np.inf, why, 0, time.perf_counter() - started)
-    slsqp(points, max_iterations, TOLERANCE)
+    slsqp(points, max_iterations, TOLERANCE, start=u)
     phases = [points]
     if not points.any_valid and first is not None:
         staged = DesignPoints(target, n, settings, lower, upper)
         staged(u)
-        for relaxation, iterations in continuation(first, settings.strain_limit, max_iterations):
+        stages = continuation(first, settings.strain_limit, max_iterations)
+        for k, (relaxation, iterations) in enumerate(stages):
             staged.relaxation = relaxation
-            slsqp(staged, iterations, TOLERANCE)
+            slsqp(staged, iterations, TOLERANCE, start=u if k == 0 else None)
         phases.append(staged)
     chosen = min(phases, key=lambda p: (not p.any_valid, p.graded[best_index(p)]))
     best = best_index(chosen)
