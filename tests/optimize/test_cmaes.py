@@ -105,7 +105,7 @@ def test_restarts_double_the_population_and_are_logged(caplog):
             x = es.ask()
             sizes.append(len(x))
             es.tell(sphere(x))
-    lam = 4 + int(3 * math.log(6))
+    lam = 2 * (4 + int(3 * math.log(6)))  # twice cma's default
     assert sorted(set(sizes)) == [lam, 2 * lam, 4 * lam] and sizes == sorted(sizes)
     assert es.restarts_done == 2 and es.stop_reason.endswith("(after 2 restarts)")
     assert es.evaluations == sum(sizes) and es.generation == len(sizes) - 1
@@ -158,7 +158,7 @@ def test_further_initial_chromosomes_are_scored_in_the_first_generation_only():
     assert not np.any(np.all(np.isclose(es.ask(), other), axis=1))
 
 
-@pytest.mark.parametrize("stop_after", [-1, 0, 7, 52, 53, 200])
+@pytest.mark.parametrize("stop_after", [-1, 0, 7, 73, 74, 190])
 def test_resume_from_state_is_bit_identical_across_restarts(stop_after):
     settings = CMAESSettings(restarts=2, tolx=1e-2, tolfun=1e-4, max_evaluations=6000)
     reference = CMAES(LOWER, UPPER, settings, 4, INITIAL)

@@ -247,7 +247,7 @@ properties:
         default: {}
         properties:
           sigma0: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.15, description: "initial step in scaled genes for 10 rods; scaled by 2/(h-1) for more rods (gridshell.optimize.run_settings.rod_scaled_sigma0)"}
-          population_size: {type: [integer, "null"], minimum: 2, default: null, description: "first run's population (null: 4 + 3 ln d)"}
+          population_size: {type: [integer, "null"], minimum: 2, default: null, description: "first run's population (null: 2 (4 + 3 ln d), twice cma's default)"}
           max_evaluations: {type: integer, minimum: 1, default: 5000, description: "fitness evaluations over all restarts"}
           restarts: {type: integer, minimum: 0, default: 2}
           tolfun: {type: number, exclusiveMinimum: 0, default: 1.0e-9}

@@ -63,12 +63,21 @@ RestartFrom = Literal["best", "initial"]
 RESTART_FROM: tuple[str, ...] = get_args(RestartFrom)
 
 
+def default_population(d: int) -> int:
+    """Lambda of the first run for ``d`` genes: twice cma's default ``4 + floor(3 ln d)``. The
+    study's landscapes have several basins, and the larger population finds the better one
+    more often for the same budget: on the 10-rod Gaussian (6 genes, 1500 evaluations,
+    certified at 32 edges per cell) seeds 0-3 end at 0.0044-0.0048 with 18, at 0.0047-0.0105
+    with cma's 9."""
+    return 2 * (4 + int(3 * math.log(d)))
+
+
 @dataclass(frozen=True)
 class CMAESSettings:
     """CMA-ES parameters.
 
     ``sigma0``: initial step size in scaled genes, in (0, 1]; ``population_size``: lambda of the
-    first run (None: cma's default ``4 + floor(3 ln d)``), doubled at each restart;
+    first run (None: :func:`default_population`), doubled at each restart;
     ``max_evaluations``: budget over all runs; ``restarts``: IPOP restarts after the first run;
     ``tolfun``, ``tolx``: cma's termination tolerances (``tolx`` in scaled genes);
     ``restart_from``: ``"best"`` or ``"initial"``. The defaults are engineering choices.
@@ -133,7 +142,7 @@ class CMAES(AskTellOptimiser):
         self.seed = validate_seed(seed)
         start = validate_initial(initial, self.lower, self.upper)
         d = self.lower.size
-        self._population_size = settings.population_size or 4 + int(3 * math.log(d))
+        self._population_size = settings.population_size or default_population(d)
         if start is not None and start.shape[0] > self._population_size:
             raise ValueError(
                 f"{start.shape[0]} initial chromosomes exceed the population of "
