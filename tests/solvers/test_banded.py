@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.sparse import csc_matrix
 
-from gridshell.solvers.banded import SymmetricBand
+from gridshell.solvers.banded import BandCholesky, SymmetricBand
 from gridshell.solvers.linalg import (
     factor_symmetric,
     first_definite_shift,
@@ -170,3 +170,28 @@ def test_lowest_mode_is_the_smallest_eigenpair(n, storage):
     definite, _ = _banded_matrix(n, 4, 20.0, 7)
     stored = _band(definite, perm, 4) if storage == "band" else csc_matrix(definite)
     assert lowest_mode(stored) is None
+
+
+def test_lowest_mode_of_a_close_pair_far_below_the_first_shift(monkeypatch):
+    """Two lowest eigenvalues 3e-4 apart, far below the first shift tried: the galloping
+    bracket (10^3, 10^7] is narrowed to (10^4, 10^5] before Lanczos runs, which then needs about
+    30 solves (from 10^7: 160 here, 1600 on the semi-ellipsoid's saddle) and finds the smallest
+    eigenvalue and its eigenvector."""
+    n, bandwidth = 300, 3
+    rng = np.random.default_rng(3)
+    diagonal = np.geomspace(1e3, 4e6, n)
+    diagonal[[17, 211]] = -2e4, -2e4 * (1.0 - 3e-4)
+    b = np.diag(diagonal)
+    for k in range(1, bandwidth + 1):
+        values = rng.standard_normal(n - k)
+        b += np.diag(values, -k) + np.diag(values, k)
+    perm = np.arange(n)
+    H = _band(b, perm, bandwidth)  # mean |diagonal| ~ 1e6: the first shift is ~1
+    values, vectors = np.linalg.eigh(b)
+    solves = []
+    original = BandCholesky.solve
+    monkeypatch.setattr(BandCholesky, "solve", lambda F, rhs: solves.append(1) or original(F, rhs))
+    value, vector = lowest_mode(H)
+    assert value == pytest.approx(values[0], rel=1e-10)
+    assert abs(vector @ vectors[:, 0]) == pytest.approx(1.0, abs=1e-10)
+    assert len(solves) < 60

@@ -167,6 +167,11 @@ def first_definite_shift(H, mu: float, growth: float, max_tries: int):
     return high, best
 
 
+#: Widest bracket (last indefinite, first definite shift), in powers of ten, that
+#: :func:`lowest_mode` shifts from without narrowing it first.
+MODE_BRACKET = 2
+
+
 def lowest_mode(H, tol: float = 1e-8) -> tuple[float, np.ndarray] | None:
     """Smallest eigenvalue of a symmetric H and its unit eigenvector, or None when H is positive
     definite.
@@ -174,12 +179,15 @@ def lowest_mode(H, tol: float = 1e-8) -> tuple[float, np.ndarray] | None:
     Dense (up to ``DENSE_LIMIT`` unknowns): LAPACK. Larger: shift-invert Lanczos (ARPACK) about
     -mu, with mu a diagonal shift that makes H + mu I positive definite; every eigenvalue then
     exceeds -mu, so the one nearest -mu is the smallest, and each Lanczos step is a solve with
-    the Cholesky factor of H + mu I. mu is the first definite one of the shifts that the
-    galloping phase of :func:`first_definite_shift` tries (k = 1, 2, 4, ...), without its
-    bisection: any definite shift gives the same eigenpair, a smaller one only fewer Lanczos
-    steps, and each of the bisection's factorisations costs as much as several Lanczos steps
-    (where the galloping shift is the first definite one, as on the gridshells' saddles, the
-    bisection only confirms it). The start vector is fixed, so the answer is reproducible."""
+    the Cholesky factor of H + mu I. mu is the first definite one of the shifts
+    mu_k = 10^(k-1) mu_1 that the galloping phase of :func:`first_definite_shift` tries
+    (k = 1, 2, 4, ...). Any definite shift gives the same eigenpair, a smaller one fewer Lanczos
+    steps, and a factorisation costs as much as several of them, so the bracket (last
+    indefinite, first definite shift) is bisected down to one power of ten only when it spans
+    more than ``MODE_BRACKET`` of them: a shift 10^4 times -lambda_min (the 10-rod
+    semi-ellipsoid's saddle, whose two lowest eigenvalues differ by 3e-4 of theirs) makes the
+    two look alike to Lanczos, which then takes 1600 steps instead of about 30. The start
+    vector is fixed, so the answer is reproducible."""
     if isinstance(H, SymmetricBand) and H.shape[0] <= DENSE_LIMIT:
         H = H.toarray()
     if not issparse(H) and not isinstance(H, SymmetricBand):
@@ -189,13 +197,23 @@ def lowest_mode(H, tol: float = 1e-8) -> tuple[float, np.ndarray] | None:
     # definite H the smallest shift is definite and eigsh finds a positive eigenvalue
     diag = np.abs(H.diagonal())
     mu = 1e-6 * (diag.mean() if diag.size and diag.mean() > 0 else 1.0)
-    _, tries, factor = _gallop(H, _shifts(mu, 10.0, 12))
+    shifts = _shifts(mu, 10.0, 12)
+    low, high, factor = _gallop(H, shifts)
     if factor is None:
         return None
-    mu *= 10.0 ** (tries - 1)
+    wide = high - low > MODE_BRACKET
+    while high - low > (1 if wide else MODE_BRACKET):
+        middle = (low + high) // 2
+        narrower = _shifted_factor(H, shifts[middle - 1])
+        if narrower is None:
+            low = middle
+        else:
+            high, factor = middle, narrower
     n = H.shape[0]
     operator = LinearOperator((n, n), matvec=lambda v: H @ v, dtype=float)
     inverse = LinearOperator((n, n), matvec=factor.solve, dtype=float)
     start = np.random.default_rng(0).standard_normal(n)
-    values, vectors = eigsh(operator, k=1, sigma=-mu, OPinv=inverse, v0=start, tol=tol)
+    values, vectors = eigsh(
+        operator, k=1, sigma=-shifts[high - 1], OPinv=inverse, v0=start, tol=tol
+    )
     return (float(values[0]), vectors[:, 0]) if values[0] < 0 else None
