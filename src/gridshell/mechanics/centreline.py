@@ -22,6 +22,7 @@ Energies in J, gradients in N (or N m for twist DOFs), Hessians accordingly.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from gridshell.mechanics.base import NetworkModel
 from gridshell.mechanics.energies.bending import bend_batch
@@ -31,8 +32,22 @@ from gridshell.mechanics.network import RodNetwork
 from gridshell.mechanics.orbits import MirrorOrbits, mirror_orbits
 from gridshell.mechanics.section import Section
 from gridshell.mechanics.stresses import curvature_binormals
-from gridshell.solvers.assembly import scatter_gradient
+from gridshell.solvers.assembly import add_family
 from gridshell.solvers.dofmap import DofMap, node_dofs
+
+
+@njit(cache=True)
+def _stretch_and_bend(x, stretch, bend, stretch_dofs, bend_dofs, n_dofs, want_hessian):
+    """Stretching of the edges ``stretch`` (edges, rest lengths, EA) and bending at the
+    stencils ``bend`` (triplets, Voronoi lengths, EI) of positions ``x`` (N, 3), m: energy (J),
+    gradient over ``n_dofs`` DOFs (N) and the element Hessian blocks of both (N/m). One compiled
+    call for what one Newton evaluation needs."""
+    e_s, g_s, h_s = stretch_batch(x, stretch[0], stretch[1], stretch[2], want_hessian)
+    e_b, g_b, h_b = bend_batch(x, bend[0], bend[1], bend[2], want_hessian)
+    grad = np.zeros(n_dofs)
+    add_family(grad, stretch_dofs, g_s)
+    add_family(grad, bend_dofs, g_b)
+    return e_s + e_b, grad, h_s, h_b
 
 
 class CentrelineModel(NetworkModel):
@@ -80,11 +95,15 @@ class CentrelineModel(NetworkModel):
         orbits = self._orbits
         if orbits is None or not orbits.holds(q):
             return (*self.evaluate(q, want_hessian), self.assembler)
-        x = self.positions(q)
-        e_s, g_s, h_s = stretch_batch(x, *self._orbit_stretch, want_hessian)
-        e_b, g_b, h_b = bend_batch(x, *self._orbit_bend, want_hessian)
-        grad = scatter_gradient(self.n_dofs, orbits.element_dofs, [g_s, g_b])
-        return e_s + e_b, grad, [h_s, h_b] if want_hessian else None, orbits.assembler
+        energy, grad, h_s, h_b = _stretch_and_bend(
+            self.positions(q),
+            self._orbit_stretch,
+            self._orbit_bend,
+            *orbits.element_dofs,
+            self.n_dofs,
+            want_hessian,
+        )
+        return energy, grad, [h_s, h_b] if want_hessian else None, orbits.assembler
 
     def energies(self, q: np.ndarray) -> dict[str, float]:
         """Elastic energy split (J): stretch, bend, twist (zero in this model)."""
@@ -96,15 +115,17 @@ class CentrelineModel(NetworkModel):
 
     def evaluate(self, q: np.ndarray, want_hessian: bool = True):
         """Elastic (+ spring) energy (J), full gradient (N) and element Hessian blocks (or None)."""
-        x = self.positions(q)
         net = self.network
-        e_s, g_s, h_s = stretch_batch(x, net.edges, net.rest_lengths, self.EA, want_hessian)
-        e_b, g_b, h_b = bend_batch(x, net.stencils, net.voronoi_lengths, self.EI, want_hessian)
-        dofs = [self._stretch_dofs, self._bend_dofs]
-        grad = scatter_gradient(self.n_dofs, dofs, [g_s, g_b])
-        return self.add_springs(
-            q, e_s + e_b, grad, [h_s, h_b] if want_hessian else None, want_hessian
+        energy, grad, h_s, h_b = _stretch_and_bend(
+            self.positions(q),
+            (net.edges, net.rest_lengths, self.EA),
+            (net.stencils, net.voronoi_lengths, self.EI),
+            self._stretch_dofs,
+            self._bend_dofs,
+            self.n_dofs,
+            want_hessian,
         )
+        return self.add_springs(q, energy, grad, [h_s, h_b] if want_hessian else None, want_hessian)
 
     def curvatures(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Curvature (s, 2) in 1/m and twist rate (s,) in rad/m per stencil: |kappa_b| / lv

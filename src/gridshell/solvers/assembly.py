@@ -182,10 +182,17 @@ def _scatter_add(out, values, source, target, weights):
 
 
 @njit(cache=True)
-def _add_at(out, index, values):
-    """out[index[i]] += values[i], in order."""
-    for i in range(index.shape[0]):
-        out[index[i]] += values[i]
+def add_family(out, dofs, grads):
+    """out += the element gradients ``grads`` (k, d) summed onto their global DOFs ``dofs``
+    (k, d): the family's sum is formed first, in element order, then added (so the families of
+    a model add up the same way whoever sums them)."""
+    family = np.zeros(out.shape[0])
+    k, d = dofs.shape
+    for e in range(k):
+        for a in range(d):
+            family[dofs[e, a]] += grads[e, a]
+    for i in range(out.shape[0]):
+        out[i] += family[i]
 
 
 def _padded(unknowns: list[np.ndarray]) -> np.ndarray:
@@ -321,7 +328,5 @@ def scatter_gradient(
     """Global gradient (length n_dofs) from element gradients."""
     out = np.zeros(n_dofs)
     for dofs, g in zip(element_dofs, grads, strict=True):
-        family = np.zeros(n_dofs)  # summed per family first, as np.bincount would
-        _add_at(family, dofs.reshape(-1), g.reshape(-1))
-        out += family
+        add_family(out, dofs.reshape(-1, 1), g.reshape(-1, 1))
     return out

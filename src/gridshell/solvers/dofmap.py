@@ -50,9 +50,7 @@ class DofMap:
 
     def expand(self, r: np.ndarray, template: np.ndarray) -> np.ndarray:
         """Full DOF vector: ``template`` (prescribed values) with the mapped DOFs set from r."""
-        q = template.copy()
-        q[self.full] = self.coef * r[self.reduced]
-        return q
+        return _expand(self.full, self.reduced, self.coef, np.asarray(r, dtype=float), template)
 
     def restrict(self, q: np.ndarray) -> np.ndarray:
         """Unknowns of the mapped configuration nearest to ``q`` (least squares; exact when q is
@@ -62,6 +60,15 @@ class DofMap:
     def reduce(self, gradient: np.ndarray) -> np.ndarray:
         """Gradient with respect to the unknowns (transpose of the map)."""
         return _transpose(self.full, self.reduced, self.coef, self.n_reduced, gradient)
+
+
+@njit(cache=True)
+def _expand(full, reduced, coef, r, template):
+    """A copy of ``template`` with q[full[i]] = coef[i] r[reduced[i]] (one pass)."""
+    q = template.copy()
+    for i in range(full.shape[0]):
+        q[full[i]] = coef[i] * r[reduced[i]]
+    return q
 
 
 @njit(cache=True)

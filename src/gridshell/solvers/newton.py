@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from gridshell.solvers.linalg import (
     factor_symmetric,
@@ -119,9 +120,17 @@ def _line_search(objective: Objective, q, phi, g, d, residual, settings: NewtonS
     return None
 
 
+@njit(cache=True)
 def _largest(g: np.ndarray) -> float:
     """max |g| (0 for an empty g); NaN when g has a NaN."""
-    return float(np.max(np.abs(g))) if g.size else 0.0
+    largest = 0.0
+    for value in g:
+        size = abs(value)
+        if not size <= largest:  # larger, or NaN
+            if size != size:
+                return size
+            largest = size
+    return largest
 
 
 def minimise(objective: Objective, q0: np.ndarray, settings: NewtonSettings) -> NewtonResult:
@@ -150,7 +159,7 @@ def minimise(objective: Objective, q0: np.ndarray, settings: NewtonSettings) -> 
             shifted += tries > 0
         if d is None:
             return NewtonResult(q, False, it, residual, "no descent direction", shifted)
-        if np.max(np.abs(d)) <= 1e-13 * (1.0 + np.max(np.abs(q))):
+        if _largest(d) <= 1e-13 * (1.0 + _largest(q)):
             return NewtonResult(
                 q, True, it, residual, "converged (step at round-off level)", shifted
             )
