@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from gridshell.mechanics.network import RodNetwork
-from gridshell.mechanics.symmetry import symmetry_group
+from gridshell.mechanics.symmetry import element_images, symmetry_group
 from gridshell.solvers.assembly import DofAssembler
 from gridshell.solvers.dofmap import DofMap, node_dofs
 
@@ -129,20 +129,10 @@ def _representatives(rows: np.ndarray, perms: np.ndarray, n_nodes: int):
     (G, N), the identity among them; an element and its reverse are one element."""
     if len(rows) == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
-    own = _element_keys(rows, n_nodes)
-    order = np.argsort(own, kind="stable")
-    keys = _element_keys(perms[:, rows].reshape(-1, rows.shape[1]), n_nodes)
-    slot = np.minimum(np.searchsorted(own[order], keys), len(own) - 1)
-    if not np.array_equal(own[order][slot], keys):
+    images = element_images(rows, perms, n_nodes)
+    if np.any(images < 0):
         raise ValueError("a mirror of the network's group maps an element onto none")
-    first = order[slot].reshape(len(perms), -1).min(axis=0)
+    first = images.min(axis=0)
     size = np.bincount(first, minlength=len(rows))
     representatives = np.flatnonzero(size)  # np.unique(first), without its sort
     return representatives, size[representatives].astype(float)
-
-
-def _element_keys(rows: np.ndarray, n_nodes: int) -> np.ndarray:
-    """An integer per element, the same for the element and its reverse."""
-    lo, hi = np.minimum(rows[:, 0], rows[:, -1]), np.maximum(rows[:, 0], rows[:, -1])
-    middle = rows[:, 1] if rows.shape[1] == 3 else np.zeros(len(rows), dtype=np.int64)
-    return (lo * n_nodes + hi) * n_nodes + middle

@@ -31,6 +31,7 @@ from collections.abc import Callable
 from functools import cache, partial
 
 import numpy as np
+from numba import njit
 from scipy.spatial import cKDTree
 
 from gridshell.mechanics.network import RodNetwork
@@ -104,22 +105,45 @@ def _node_matcher(rest: np.ndarray, tol: float) -> Callable[[np.ndarray], np.nda
     return match
 
 
-def _element_keys(rows: np.ndarray, n_nodes: int) -> np.ndarray:
-    """Sorted integer keys of elements (edges or stencils), independent of their direction
-    along the rod: the end nodes are ordered, the middle node (if any) kept."""
-    lo, hi = np.minimum(rows[:, 0], rows[:, -1]), np.maximum(rows[:, 0], rows[:, -1])
-    mid = rows[:, 1] if rows.shape[1] == 3 else np.zeros(len(rows), dtype=np.int64)
-    return np.sort((lo * n_nodes + hi) * n_nodes + mid)
+@njit(cache=True)
+def _element_key(first, middle, last, n_nodes):
+    """An integer per element, the same for the element and its reverse: its end nodes ordered,
+    its middle node (0 for an edge) kept."""
+    return (min(first, last) * n_nodes + max(first, last)) * n_nodes + middle
 
 
-def _is_symmetry(
-    network: RodNetwork, g: np.ndarray, perm: np.ndarray, keys: list[np.ndarray], tol: float
-) -> bool:
-    """Does g (with its node permutation) map the elements onto themselves (``keys``: theirs,
-    :func:`_element_keys`) and the prescribed ends' final positions onto each other?"""
+@njit(cache=True)
+def element_images(rows, perms, n_nodes):
+    """The image of every element (edge or stencil: node rows (k, 2 or 3), ordered along a
+    rod) under each node permutation of ``perms`` (G, N): its index in ``rows``, an element and
+    its reverse being one, or -1 where the image is no element; (G, k)."""
+    k, width = rows.shape
+    middle = 1 if width == 3 else -1
+    own = np.empty(k, np.int64)
+    for e in range(k):
+        mid = rows[e, middle] if middle > 0 else 0
+        own[e] = _element_key(rows[e, 0], mid, rows[e, width - 1], n_nodes)
+    order = np.argsort(own)
+    keys = own[order]
+    out = np.full((perms.shape[0], k), -1, np.int64)
+    for g in range(perms.shape[0]):
+        perm = perms[g]
+        for e in range(k):
+            mid = perm[rows[e, middle]] if middle > 0 else 0
+            key = _element_key(perm[rows[e, 0]], mid, perm[rows[e, width - 1]], n_nodes)
+            slot = np.searchsorted(keys, key)
+            if slot < k and keys[slot] == key:
+                out[g, e] = order[slot]
+    return out
+
+
+def _is_symmetry(network: RodNetwork, g: np.ndarray, perm: np.ndarray, tol: float) -> bool:
+    """Does g (with its node permutation) map the elements onto elements and the prescribed
+    ends' final positions onto each other? (A permutation maps distinct elements onto distinct
+    ones, so onto all of them.)"""
     n = network.n_nodes
-    for rows, own in zip((network.edges, network.stencils), keys, strict=True):
-        if len(rows) and not np.array_equal(_element_keys(perm[rows], n), own):
+    for rows in (network.edges, network.stencils):
+        if len(rows) and np.any(element_images(rows, perm[None, :], n) < 0):
             return False
     slot = np.full(n, -1, dtype=np.int64)
     slot[network.fixed_nodes] = np.arange(len(network.fixed_nodes))
@@ -150,8 +174,6 @@ def _find_group(network: RodNetwork, tol: float) -> tuple[tuple[np.ndarray, np.n
     eight candidates (the identity among them) are tested.
     """
     scale = max(1.0, np.abs(network.rest_positions).max())
-    n = network.n_nodes
-    keys = [_element_keys(rows, n) for rows in (network.edges, network.stencils)]
     node_permutation = _node_matcher(network.rest_positions, tol * scale)
     perms: dict[int, np.ndarray] = {}  # candidate index -> node permutation, of those found
     failed: list[int] = []
@@ -159,7 +181,7 @@ def _find_group(network: RodNetwork, tol: float) -> tuple[tuple[np.ndarray, np.n
         if 0 in perms and (c in perms or any(_PRODUCT[f][h] == c for f in failed for h in perms)):
             continue
         perm = node_permutation(g)
-        if perm is None or not _is_symmetry(network, g, perm, keys, tol * scale):
+        if perm is None or not _is_symmetry(network, g, perm, tol * scale):
             failed.append(c)
             continue
         perms[c] = perm

@@ -10,6 +10,8 @@ indefinite systems.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg.blas import dsbmv
 from scipy.linalg.lapack import dgbtrf, dgbtrs, dpbtrf, dpbtrs
@@ -89,7 +91,8 @@ class SymmetricBand:
             factor, info = dpbtrf(band, lower=1, overwrite_ab=1)
         else:
             factor, info = dpbtrf(self.band, lower=1)
-        if info != 0 or not np.all(np.isfinite(factor[0])):
+        # the diagonal (square roots of the pivots) is finite when its sum is: no overflow there
+        if info != 0 or not math.isfinite(factor[0].sum()):
             return None
         return BandCholesky(factor, self.perm)
 
