@@ -27,6 +27,7 @@ naturally straight and untwisted).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from functools import cache, partial
 
@@ -60,6 +61,32 @@ def _value_classes(values: np.ndarray, tol: float) -> np.ndarray:
     return classes
 
 
+@njit(cache=True)
+def _matching_nodes(classes, rows, count, sorted_keys, order, rest, g, tol):
+    """(found, perm) of :func:`_node_matcher`'s ``match``: the key of node i's image has the
+    classes ``classes[rows]`` of its coordinates; the images' keys are the nodes' (unique)
+    keys permuted exactly when g maps nodes to nodes, and then perm[i] is the node whose key is
+    that of i's image; found when it is and every image lies within ``tol`` of its node."""
+    n = rest.shape[0]
+    perm = np.empty(n, np.int64)
+    taken = np.zeros(n, np.bool_)
+    for i in range(n):
+        key = (classes[rows[0], i] * count + classes[rows[1], i]) * count + classes[rows[2], i]
+        slot = np.searchsorted(sorted_keys, key)
+        if slot >= n or sorted_keys[slot] != key or taken[slot]:
+            return False, perm
+        taken[slot] = True
+        perm[i] = order[slot]
+    for i in range(n):
+        squared = 0.0
+        for a in range(3):
+            image = g[a, 0] * rest[i, 0] + g[a, 1] * rest[i, 1] + g[a, 2] * rest[i, 2]
+            squared += (rest[perm[i], a] - image) ** 2
+        if not math.sqrt(squared) <= tol:
+            return False, perm
+    return True, perm
+
+
 def _node_matcher(rest: np.ndarray, tol: float) -> Callable[[np.ndarray], np.ndarray | None]:
     """A function of a signed permutation matrix g: perm[n] = node within ``tol`` of g (rest
     position of n), or None where g does not map nodes to nodes.
@@ -91,16 +118,9 @@ def _node_matcher(rest: np.ndarray, tol: float) -> Callable[[np.ndarray], np.nda
 
     def match(g: np.ndarray) -> np.ndarray | None:
         source = np.argmax(np.abs(g), axis=1)  # image coordinate a is g[a, source[a]] * x[source]
-        image = keys(source + 3 * (g[np.arange(3), source] < 0))
-        # the images' keys are the nodes' (unique) keys permuted exactly when g maps nodes to
-        # nodes: then the node with the k-th smallest image key goes to the k-th smallest node
-        by_image = np.argsort(image, kind="stable")
-        if not np.array_equal(image[by_image], sorted_keys):
-            return None
-        perm = np.empty(n, dtype=order.dtype)
-        perm[by_image] = order
-        distance = np.linalg.norm(rest[perm] - rest @ g.T, axis=1).max(initial=0)
-        return perm if distance <= tol else None
+        rows = source + 3 * (g[np.arange(3), source] < 0)
+        found, perm = _matching_nodes(classes, rows, count, sorted_keys, order, rest, g, tol)
+        return perm if found else None
 
     return match
 
@@ -145,12 +165,26 @@ def _is_symmetry(network: RodNetwork, g: np.ndarray, perm: np.ndarray, tol: floa
     for rows in (network.edges, network.stencils):
         if len(rows) and np.any(element_images(rows, perm[None, :], n) < 0):
             return False
-    slot = np.full(n, -1, dtype=np.int64)
-    slot[network.fixed_nodes] = np.arange(len(network.fixed_nodes))
-    images = slot[perm[network.fixed_nodes]]
-    if np.any(images < 0):
-        return False
-    return bool(np.abs(network.fixed_final @ g.T - network.fixed_final[images]).max() <= tol)
+    return _ends_map(network.fixed_nodes, network.fixed_final, perm, g, tol)
+
+
+@njit(cache=True)
+def _ends_map(fixed, final, perm, g, tol):
+    """Does the node permutation ``perm`` of the mirror g map the prescribed nodes ``fixed``
+    onto prescribed nodes, each final position (m) within ``tol`` of the image of its
+    preimage's?"""
+    slot = np.full(perm.shape[0], -1, np.int64)
+    for k in range(fixed.shape[0]):
+        slot[fixed[k]] = k
+    for k in range(fixed.shape[0]):
+        image = slot[perm[fixed[k]]]
+        if image < 0:
+            return False
+        for a in range(3):
+            mirrored = g[a, 0] * final[k, 0] + g[a, 1] * final[k, 1] + g[a, 2] * final[k, 2]
+            if not abs(mirrored - final[image, a]) <= tol:
+                return False
+    return True
 
 
 def symmetry_group(network: RodNetwork, tol: float = 1e-9) -> list[tuple[np.ndarray, np.ndarray]]:
