@@ -326,3 +326,16 @@ def test_reduced_full_model_simulation_equals_unreduced(name, section):
         np.testing.assert_allclose(
             getattr(reduced.stresses, part), expected, rtol=0, atol=1e-6 * np.abs(expected).max()
         )
+
+
+def test_coincident_nodes_are_not_merged_by_a_mirror():
+    """Where nodes coincide (spring joints) the matcher falls back on nearest nodes, which sends
+    coincident nodes onto one node: no permutation, so no mirror (the identity included) is
+    taken for a symmetry there."""
+    from gridshell.mechanics.symmetry import _node_matcher
+
+    rest = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    match = _node_matcher(rest, 1e-9)
+    assert match(np.eye(3)) is None
+    assert match(np.diag([-1.0, 1.0, 1.0])) is None
+    np.testing.assert_array_equal(_node_matcher(rest[1:], 1e-9)(np.eye(3)), [0, 1, 2])

@@ -166,3 +166,14 @@ def test_back_on_all_free_dofs_the_free_assembler_serves_again(network):
     )
     model.use_dofmap(scaled)
     assert model.assembler is not free and model.assembler.dofmap is scaled
+
+
+def test_dofmap_refuses_unknowns_of_the_wrong_size():
+    from gridshell.solvers.dofmap import DofMap
+
+    dofmap = DofMap(np.array([0, 2]), np.array([0, 0]), np.array([1.0, -1.0]), 1)
+    np.testing.assert_array_equal(dofmap.expand(np.array([2.0]), np.zeros(3)), [2.0, 0.0, -2.0])
+    with pytest.raises(ValueError, match="expected 1 unknowns and at least 3 DOFs"):
+        dofmap.expand(np.array([1.0, 2.0]), np.zeros(3))
+    with pytest.raises(ValueError, match="got \\(1,\\) unknowns and 2 DOFs"):
+        dofmap.expand(np.array([1.0]), np.zeros(2))

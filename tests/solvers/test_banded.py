@@ -173,10 +173,10 @@ def test_lowest_mode_is_the_smallest_eigenpair(n, storage):
 
 
 def test_lowest_mode_of_a_close_pair_far_below_the_first_shift(monkeypatch):
-    """Two lowest eigenvalues 3e-4 apart, far below the first shift tried: the galloping
-    bracket (10^3, 10^7] is narrowed to (10^4, 10^5] before Lanczos runs, which then needs about
-    30 solves (from 10^7: 160 here, 1600 on the semi-ellipsoid's saddle) and finds the smallest
-    eigenvalue and its eigenvector."""
+    """Two lowest eigenvalues 3e-4 apart, far below the first shift tried (0.49: 1e-6 of the
+    mean |diagonal|): the galloping bracket (5e2, 5e6] is narrowed to (5e3, 5e4] before Lanczos
+    runs, which then needs about 30 solves (from 5e6: 160 here, 1600 on the semi-ellipsoid's
+    saddle) and finds the smallest eigenvalue and its eigenvector."""
     n, bandwidth = 300, 3
     rng = np.random.default_rng(3)
     diagonal = np.geomspace(1e3, 4e6, n)
@@ -186,7 +186,7 @@ def test_lowest_mode_of_a_close_pair_far_below_the_first_shift(monkeypatch):
         values = rng.standard_normal(n - k)
         b += np.diag(values, -k) + np.diag(values, k)
     perm = np.arange(n)
-    H = _band(b, perm, bandwidth)  # mean |diagonal| ~ 1e6: the first shift is ~1
+    H = _band(b, perm, bandwidth)
     values, vectors = np.linalg.eigh(b)
     solves = []
     original = BandCholesky.solve

@@ -38,10 +38,11 @@ from gridshell.solvers.dofmap import DofMap, node_dofs
 
 @njit(cache=True)
 def _stretch_and_bend(x, stretch, bend, stretch_dofs, bend_dofs, n_dofs, want_hessian):
-    """Stretching of the edges ``stretch`` (edges, rest lengths, EA) and bending at the
-    stencils ``bend`` (triplets, Voronoi lengths, EI) of positions ``x`` (N, 3), m: energy (J),
-    gradient over ``n_dofs`` DOFs (N) and the element Hessian blocks of both (N/m). One compiled
-    call for what one Newton evaluation needs."""
+    """Energy (J), gradient over ``n_dofs`` DOFs (N) and element Hessian blocks (N/m; shape
+    (0, d, d) without ``want_hessian``) of stretching at the edges ``stretch`` (edges, rest
+    lengths, EA) and bending at the stencils ``bend`` (triplets, Voronoi lengths, EI), for node
+    positions ``x`` (N, 3) in m; ``stretch_dofs``, ``bend_dofs`` are the elements' global DOFs.
+    One compiled call for what a Newton evaluation needs."""
     e_s, g_s, h_s = stretch_batch(x, stretch[0], stretch[1], stretch[2], want_hessian)
     e_b, g_b, h_b = bend_batch(x, bend[0], bend[1], bend[2], want_hessian)
     grad = np.zeros(n_dofs)

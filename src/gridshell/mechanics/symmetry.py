@@ -112,7 +112,8 @@ def _node_matcher(rest: np.ndarray, tol: float) -> Callable[[np.ndarray], np.nda
 
         def nearest(g: np.ndarray) -> np.ndarray | None:
             dist, perm = tree.query(rest @ g.T)
-            return perm if dist.max() <= tol else None
+            one_to_one = np.bincount(perm, minlength=n).max(initial=0) <= 1
+            return perm if one_to_one and dist.max(initial=0) <= tol else None
 
         return nearest
 
@@ -138,18 +139,18 @@ def element_images(rows, perms, n_nodes):
     rod) under each node permutation of ``perms`` (G, N): its index in ``rows``, an element and
     its reverse being one, or -1 where the image is no element; (G, k)."""
     k, width = rows.shape
-    middle = 1 if width == 3 else -1
+    has_middle = width == 3
     own = np.empty(k, np.int64)
     for e in range(k):
-        mid = rows[e, middle] if middle > 0 else 0
+        mid = rows[e, 1] if has_middle else 0
         own[e] = _element_key(rows[e, 0], mid, rows[e, width - 1], n_nodes)
-    order = np.argsort(own)
+    order = np.argsort(own, kind="mergesort")  # stable: the first of equal elements wins
     keys = own[order]
     out = np.full((perms.shape[0], k), -1, np.int64)
     for g in range(perms.shape[0]):
         perm = perms[g]
         for e in range(k):
-            mid = perm[rows[e, middle]] if middle > 0 else 0
+            mid = perm[rows[e, 1]] if has_middle else 0
             key = _element_key(perm[rows[e, 0]], mid, perm[rows[e, width - 1]], n_nodes)
             slot = np.searchsorted(keys, key)
             if slot < k and keys[slot] == key:
@@ -171,8 +172,8 @@ def _is_symmetry(network: RodNetwork, g: np.ndarray, perm: np.ndarray, tol: floa
 @njit(cache=True)
 def _ends_map(fixed, final, perm, g, tol):
     """Does the node permutation ``perm`` of the mirror g map the prescribed nodes ``fixed``
-    onto prescribed nodes, each final position (m) within ``tol`` of the image of its
-    preimage's?"""
+    onto prescribed nodes, g carrying each one's final position (``final``, m) onto its image
+    node's within ``tol`` per coordinate?"""
     slot = np.full(perm.shape[0], -1, np.int64)
     for k in range(fixed.shape[0]):
         slot[fixed[k]] = k

@@ -91,7 +91,8 @@ class SymmetricBand:
             factor, info = dpbtrf(band, lower=1, overwrite_ab=1)
         else:
             factor, info = dpbtrf(self.band, lower=1)
-        # the diagonal (square roots of the pivots) is finite when its sum is: no overflow there
+        # the diagonal is finite when its sum is: its entries (square roots of the pivots) are
+        # at most sqrt(DBL_MAX) ~ 1.3e154, so their sum cannot overflow
         if info != 0 or not math.isfinite(factor[0].sum()):
             return None
         return BandCholesky(factor, self.perm)

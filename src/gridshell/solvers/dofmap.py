@@ -30,6 +30,7 @@ class DofMap:
         self.n_reduced = int(n_reduced)
         self.description = description
         self._norm = np.bincount(self.reduced, weights=self.coef**2, minlength=self.n_reduced)
+        self._length = int(self.full.max(initial=-1)) + 1  # DOFs a full vector needs at least
 
     @classmethod
     def identity(cls, free: np.ndarray) -> DofMap:
@@ -50,7 +51,13 @@ class DofMap:
 
     def expand(self, r: np.ndarray, template: np.ndarray) -> np.ndarray:
         """Full DOF vector: ``template`` (prescribed values) with the mapped DOFs set from r."""
-        return _expand(self.full, self.reduced, self.coef, np.asarray(r, dtype=float), template)
+        r = np.asarray(r, dtype=float)
+        if r.shape != (self.n_reduced,) or template.shape[0] < self._length:
+            raise ValueError(
+                f"expected {self.n_reduced} unknowns and at least {self._length} DOFs, got "
+                f"{r.shape} unknowns and {template.shape[0]} DOFs"
+            )
+        return _expand(self.full, self.reduced, self.coef, r, template)
 
     def restrict(self, q: np.ndarray) -> np.ndarray:
         """Unknowns of the mapped configuration nearest to ``q`` (least squares; exact when q is

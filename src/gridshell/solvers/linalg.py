@@ -157,18 +157,26 @@ def first_definite_shift(H, mu: float, growth: float, max_tries: int):
     low, high, best = _gallop(H, shifts)
     if best is None:
         return max_tries, None
-    while high - low > 1:  # H + mu_high I is positive definite
+    return _bisect(H, shifts, low, high, best)
+
+
+def _bisect(H, shifts: list[float], low: int, high: int, factor):
+    """(k, factor of H + mu_k I): the first definite shift mu_k = ``shifts[k - 1]`` between
+    the indefinite ``low`` (0: H itself) and the definite ``high`` (with its ``factor``),
+    by bisection."""
+    while high - low > 1:
         middle = (low + high) // 2
-        factor = _shifted_factor(H, shifts[middle - 1])
-        if factor is None:
+        narrower = _shifted_factor(H, shifts[middle - 1])
+        if narrower is None:
             low = middle
         else:
-            high, best = middle, factor
-    return high, best
+            high, factor = middle, narrower
+    return high, factor
 
 
 #: Widest bracket (last indefinite, first definite shift), in powers of ten, that
-#: :func:`lowest_mode` shifts from without narrowing it first.
+#: :func:`lowest_mode` shifts from without narrowing it first. The galloping brackets are
+#: (0, 1], (1, 2], (2, 4], (4, 8] and (8, 12]: only the last two are narrowed.
 MODE_BRACKET = 2
 
 
@@ -186,7 +194,9 @@ def lowest_mode(H, tol: float = 1e-8) -> tuple[float, np.ndarray] | None:
     indefinite, first definite shift) is bisected down to one power of ten only when it spans
     more than ``MODE_BRACKET`` of them: a shift 10^4 times -lambda_min (the 10-rod
     semi-ellipsoid's saddle, whose two lowest eigenvalues differ by 3e-4 of theirs) makes the
-    two look alike to Lanczos, which then takes 1600 steps instead of about 30. The start
+    two look alike to Lanczos, which then takes 1600 steps instead of about 30. Lanczos sees
+    only the solves with that factor, so the eigenvector does not depend on how the shift is
+    written down; the eigenvalue is recovered with the shift that was factorised. The start
     vector is fixed, so the answer is reproducible."""
     if isinstance(H, SymmetricBand) and H.shape[0] <= DENSE_LIMIT:
         H = H.toarray()
@@ -201,14 +211,8 @@ def lowest_mode(H, tol: float = 1e-8) -> tuple[float, np.ndarray] | None:
     low, high, factor = _gallop(H, shifts)
     if factor is None:
         return None
-    wide = high - low > MODE_BRACKET
-    while high - low > (1 if wide else MODE_BRACKET):
-        middle = (low + high) // 2
-        narrower = _shifted_factor(H, shifts[middle - 1])
-        if narrower is None:
-            low = middle
-        else:
-            high, factor = middle, narrower
+    if high - low > MODE_BRACKET:
+        high, factor = _bisect(H, shifts, low, high, factor)
     n = H.shape[0]
     operator = LinearOperator((n, n), matvec=lambda v: H @ v, dtype=float)
     inverse = LinearOperator((n, n), matvec=factor.solve, dtype=float)
