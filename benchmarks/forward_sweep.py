@@ -14,11 +14,11 @@ full actuation without bias (the nested solve), must be the finer one, within ``
 every node (nearest mirror image: a symmetric grid's mirror twins are one branch). So a plain
 solve at k is compared with the reference path at k, and the plain solve at 2 is re-equilibrated
 at 4 and compared with the solve at 4. The reference path above 4 is that re-equilibration of the
-4-edge state; there the test is that Newton stayed on the branch: the increments between
-successive resolutions (k/2 prolongated onto k) shrink at least by ``SHRINK``, as the
-discretisation error of one equilibrium does, while a jump to another equilibrium would add its
-distance. Distances from the prolongated 4-edge state (the 4-edge solve's discretisation error)
-are reported alongside.
+4-edge state; there the test is that Newton stayed on the branch, again at equal resolution:
+the state at k/2 on the path, re-equilibrated at k, must be the state at k (``chained_distance``;
+above 8 edges per cell, since at 8 both are the re-equilibrated 4-edge state). The increments
+between successive resolutions (k/2 prolongated onto k) and their ratios are reported, and the
+distances from the prolongated 4-edge state (the 4-edge solve's discretisation error).
 """
 
 from __future__ import annotations
@@ -45,8 +45,6 @@ BASE = 4
 PLAIN = (8, 16, 32)
 #: Largest node distance (m) between two equilibria at one resolution that count as one.
 SAME_TOL = 1e-3
-#: Largest ratio of successive increments along the reference path (a converging sequence).
-SHRINK = 0.8
 
 
 def initial_designs() -> list[tuple[str, gs.Design]]:
@@ -144,6 +142,18 @@ def branch_at_coarsest(design: gs.Design, coarsest, base) -> str:
     )
 
 
+def chained_distance(design: gs.Design, path: dict, k: int) -> float:
+    """Distance (m, NaN unless both converged; NaN at ``2 * BASE``, where the two are one
+    solve) at k edges per cell between the reference path's state ``path[k]`` and the state at
+    k/2, ``path[k // 2]``, re-equilibrated at k by Newton (a nested solve from it): within
+    ``SAME_TOL`` Newton from either resolution finds one equilibrium, so the path stayed on the
+    branch between k/2 and k."""
+    if k // 2 == BASE:
+        return np.nan
+    settings = gs.SimulationSettings(nodes_per_cell=k, coarse_nodes_per_cell=k // 2)
+    return distance(gs.simulate(design, settings, coarse=path[k // 2]), path[k])
+
+
 def branch_word(to_branch: float) -> str:
     """``same`` within SAME_TOL at equal resolution, ``other`` beyond, ``undecided`` without a
     distance (a solve did not converge)."""
@@ -154,7 +164,8 @@ def branch_word(to_branch: float) -> str:
 
 def row(label, design, k, solve, result, base, branch, to_branch=np.nan, **extra) -> dict:
     """One solve: status, branch, distance to the prolongated 4-edge state (``base``) and at
-    equal resolution to the branch at 4 (``to_branch``, m), and ``extra`` (the reference path's
+    equal resolution to the branch at 4 (``to_branch``, m; on the reference path above 8 edges
+    per cell, to the state at k/2 re-equilibrated at k), and ``extra`` (the reference path's
     increment and its ratio to the one below, m and -; a ``note`` for the reason)."""
     note = extra.pop("note", "")
     increment = extra.pop("increment", np.nan)
@@ -215,8 +226,11 @@ def sweep_design(label: str, design: gs.Design) -> list[dict]:
                 design, settings(nodes_per_cell=k, coarse_nodes_per_cell=BASE), coarse=base
             )
             increment = distance(path[k], path[k // 2])
-            ratio = increment / previous
-            branch = "jump" if ratio > SHRINK else ("same" if path[k].converged else "undecided")
+            chained = chained_distance(design, path, k)
+            if k // 2 == BASE:  # path[k] is the re-equilibrated 4-edge state itself
+                branch = "same" if path[k].converged else "undecided"
+            else:
+                branch = {"same": "same", "other": "jump"}.get(branch_word(chained), "undecided")
             rows.append(
                 row(
                     label,
@@ -226,8 +240,9 @@ def sweep_design(label: str, design: gs.Design) -> list[dict]:
                     path[k],
                     base,
                     branch,
+                    chained,
                     increment=increment,
-                    ratio=ratio,
+                    ratio=increment / previous,
                 )
             )
             previous = increment
@@ -251,8 +266,8 @@ def sweep(designs: list[tuple[str, gs.Design]]) -> pd.DataFrame:
 def cell(r) -> str:
     """``ok`` converged, stable and on the branch at 4 edges per cell, with the distance from
     the prolongated 4-edge state (mm); ``other`` stable on another branch, with the distance at
-    equal resolution; ``jump`` stable but the increment did not shrink, with the increment;
-    ``ok?`` stable, branch undecided; ``unstable``; ``failed``."""
+    equal resolution; ``jump`` stable but not the state at k/2 re-equilibrated at k, with the
+    increment from k/2 (mm); ``ok?`` stable, branch undecided; ``unstable``; ``failed``."""
     if r.status != "ok":
         return r.status
     word, value = {

@@ -2,6 +2,7 @@
 simulation datasets, the branch distance, the cells and verdicts."""
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -79,3 +80,22 @@ def test_cells_and_verdicts():
     assert cells == ["other 150", "ok", "ok 3", "jump 38", "failed", "unstable"]
     assert forward_sweep.verdict(rows) == "other at 2; jump at 16; failed at 32"
     assert forward_sweep.verdict(rows.iloc[[1, 2, 5]]) == "ok"
+
+
+def test_chained_distance_finds_one_equilibrium_from_both_resolutions():
+    """At 16 edges per cell the 8-edge state re-equilibrated is the reference path's state at 16
+    (to the Newton tolerance); at 8 there is nothing to chain (both are one solve); a state
+    displaced by 5 cm is reported as that far."""
+    design = gs.paper_design("hemisphere")
+    settings = gs.SimulationSettings
+    base = gs.simulate(design, settings(nodes_per_cell=4))
+    path = {4: base}
+    for k in (8, 16):
+        path[k] = gs.simulate(
+            design, settings(nodes_per_cell=k, coarse_nodes_per_cell=4), coarse=base
+        )
+    assert np.isnan(forward_sweep.chained_distance(design, path, 8))
+    assert forward_sweep.chained_distance(design, path, 16) < 1e-6
+    moved = dict(path)
+    moved[16] = replace(path[16], positions=path[16].positions + np.array([0.0, 0.0, 0.05]))
+    assert forward_sweep.chained_distance(design, moved, 16) == pytest.approx(0.05)
