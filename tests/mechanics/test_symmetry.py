@@ -13,7 +13,12 @@ from gridshell.mechanics.full import FullModel
 from gridshell.mechanics.network import gridshell_network
 from gridshell.mechanics.presets import rod_section
 from gridshell.mechanics.section import Section
-from gridshell.mechanics.symmetry import mirror_dofs, symmetric_dofmap, symmetry_group
+from gridshell.mechanics.symmetry import (
+    mirror_dofs,
+    node_matcher,
+    symmetric_dofmap,
+    symmetry_group,
+)
 from gridshell.simulation import SimulationSettings, simulate
 from gridshell.simulation.simulate import force_tolerance
 from gridshell.solvers.linalg import lowest_mode, single_threaded_blas
@@ -332,10 +337,8 @@ def test_coincident_nodes_are_not_merged_by_a_mirror():
     """Where nodes coincide (spring joints) the matcher falls back on nearest nodes, which sends
     coincident nodes onto one node: no permutation, so no mirror (the identity included) is
     taken for a symmetry there."""
-    from gridshell.mechanics.symmetry import _node_matcher
-
     rest = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
-    match = _node_matcher(rest, 1e-9)
+    match = node_matcher(rest, 1e-9)
     assert match(np.eye(3)) is None
     assert match(np.diag([-1.0, 1.0, 1.0])) is None
-    np.testing.assert_array_equal(_node_matcher(rest[1:], 1e-9)(np.eye(3)), [0, 1, 2])
+    np.testing.assert_array_equal(node_matcher(rest[1:], 1e-9)(np.eye(3)), [0, 1, 2])

@@ -63,7 +63,7 @@ def _value_classes(values: np.ndarray, tol: float) -> np.ndarray:
 
 @njit(cache=True)
 def _matching_nodes(classes, rows, count, sorted_keys, order, rest, g, tol):
-    """(found, perm) of :func:`_node_matcher`'s ``match``: the key of node i's image has the
+    """(found, perm) of :func:`node_matcher`'s ``match``: the key of node i's image has the
     classes ``classes[rows]`` of its coordinates; the images' keys are the nodes' (unique)
     keys permuted exactly when g maps nodes to nodes, and then perm[i] is the node whose key is
     that of i's image; found when it is and every image lies within ``tol`` of its node."""
@@ -87,7 +87,7 @@ def _matching_nodes(classes, rows, count, sorted_keys, order, rest, g, tol):
     return True, perm
 
 
-def _node_matcher(rest: np.ndarray, tol: float) -> Callable[[np.ndarray], np.ndarray | None]:
+def node_matcher(rest: np.ndarray, tol: float) -> Callable[[np.ndarray], np.ndarray | None]:
     """A function of a signed permutation matrix g: perm[n] = node within ``tol`` of g (rest
     position of n), or None where g does not map nodes to nodes.
 
@@ -209,7 +209,7 @@ def _find_group(network: RodNetwork, tol: float) -> tuple[tuple[np.ndarray, np.n
     eight candidates (the identity among them) are tested.
     """
     scale = max(1.0, np.abs(network.rest_positions).max())
-    node_permutation = _node_matcher(network.rest_positions, tol * scale)
+    node_permutation = node_matcher(network.rest_positions, tol * scale)
     perms: dict[int, np.ndarray] = {}  # candidate index -> node permutation, of those found
     failed: list[int] = []
     for c, g in enumerate(CANDIDATES):
