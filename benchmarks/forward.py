@@ -14,7 +14,7 @@ the time spent assembling and factorising, and the max node distance and fitness
 a 48-edges-per-cell reference; the fitted cost exponents at 32 edges per cell over the Gaussian
 initial designs with 10-26 rods.
 
-    python benchmarks/forward.py [--repeats 7] [--dynamic-repeats 3] [--resolution-repeats 5]
+    python benchmarks/forward.py [--repeats 7] [--dynamic-repeats 3] [--resolution-repeats 7]
                                  [--out results/benchmarks]
 
 writes forward.csv, forward.md and forward_summary.md (the speed ratio), forward_resolution.*,
@@ -147,7 +147,7 @@ def main(argv=None):
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--dynamic-repeats", type=int, default=3)
     parser.add_argument("--out", type=Path, default=Path("results/benchmarks"))
-    parser.add_argument("--resolution-repeats", type=int, default=5)
+    parser.add_argument("--resolution-repeats", type=int, default=7)
     parser.add_argument("--sweep", action="store_true", help="run only the convergence sweep")
     parser.add_argument(
         "--designs",

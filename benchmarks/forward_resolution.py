@@ -3,8 +3,9 @@
 
 Counts and times of the Hessian assemblies and factorisations come from wrapping the library's
 functions for the duration of one instrumented solve (:class:`Instrumented`); the medians come
-from separate, uninstrumented repeats. Times are per solve on one core after a JIT warm-up:
-wall (``time.perf_counter``) and CPU (``time.process_time``).
+from separate, uninstrumented repeats, taken in rounds over the solves of one table
+(:func:`interleaved`). Times are per solve on one core after a JIT warm-up: wall
+(``time.perf_counter``) and CPU (``time.process_time``).
 """
 
 from __future__ import annotations
@@ -140,10 +141,20 @@ def reference(design) -> tuple[gs.SimulationResult, str]:
     return result, "nested from 4"
 
 
-def measure(design, settings, repeats: int) -> dict:
-    """Median wall and CPU time over ``repeats`` solves, and one instrumented solve's counts
-    and time split."""
-    runs = [timed(design, settings) for _ in range(repeats)]
+def interleaved(cases: list, repeats: int) -> list[list[tuple]]:
+    """``repeats`` timed solves (:func:`timed`) of each (design, settings) case, taken in
+    rounds (every case once per round), so that a slow spell of a shared machine falls on all
+    cases alike instead of on the few consecutive repeats of one; per case its runs."""
+    runs: list[list[tuple]] = [[] for _ in cases]
+    for _ in range(repeats):
+        for own, (design, settings) in zip(runs, cases, strict=True):
+            own.append(timed(design, settings))
+    return runs
+
+
+def measure(design, settings, runs: list[tuple]) -> dict:
+    """Median wall and CPU time of the timed ``runs`` of one case, and one instrumented
+    solve's counts and time split."""
     with Instrumented() as probe:
         result, wall, _ = timed(design, settings)
     assembly, factor = probe.seconds["assembly"], probe.seconds["factorisation"]
@@ -181,31 +192,35 @@ def resolution_table(repeats: int) -> tuple[pd.DataFrame, pd.DataFrame]:
                 fitness=ref.fit.fitness,
             )
         )
-        for k in RESOLUTIONS:
-            for coarse in (None, *NESTED[k]):
-                settings = gs.SimulationSettings(nodes_per_cell=k, coarse_nodes_per_cell=coarse)
-                m = measure(design, settings, repeats)
-                result = m.pop("result")
-                error = node_distances(result.network, result.positions, ref.network, ref.positions)
-                rows.append(
-                    dict(
-                        design=name,
-                        edges_per_cell=k,
-                        solve=solve_name(coarse),
-                        free_dofs=result.n_free,
-                        converged=result.converged,
-                        stable=result.stability.stable,
-                        **m,
-                        max_error_mm=1e3 * error.max(),
-                        fitness_error=abs(result.fit.fitness - ref.fit.fitness),
-                    )
+        solves = [(k, coarse) for k in RESOLUTIONS for coarse in (None, *NESTED[k])]
+        settings_of = [
+            gs.SimulationSettings(nodes_per_cell=k, coarse_nodes_per_cell=coarse)
+            for k, coarse in solves
+        ]
+        runs = interleaved([(design, settings) for settings in settings_of], repeats)
+        for (k, coarse), settings, own in zip(solves, settings_of, runs, strict=True):
+            m = measure(design, settings, own)
+            result = m.pop("result")
+            error = node_distances(result.network, result.positions, ref.network, ref.positions)
+            rows.append(
+                dict(
+                    design=name,
+                    edges_per_cell=k,
+                    solve=solve_name(coarse),
+                    free_dofs=result.n_free,
+                    converged=result.converged,
+                    stable=result.stability.stable,
+                    **m,
+                    max_error_mm=1e3 * error.max(),
+                    fitness_error=abs(result.fit.fitness - ref.fit.fitness),
                 )
-                print(
-                    f"{name:28s} K={k:2d} {solve_name(coarse):14s} "
-                    f"{rows[-1]['median_ms']:9.1f} ms, error {rows[-1]['max_error_mm']:.3f} mm, "
-                    f"converged {result.converged}",
-                    flush=True,
-                )
+            )
+            print(
+                f"{name:28s} K={k:2d} {solve_name(coarse):14s} "
+                f"{rows[-1]['median_ms']:9.1f} ms, error {rows[-1]['max_error_mm']:.3f} mm, "
+                f"converged {result.converged}",
+                flush=True,
+            )
     return pd.DataFrame(rows), pd.DataFrame(references)
 
 
@@ -213,25 +228,32 @@ def scaling_tables(repeats: int) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Solve time at 32 edges per cell over the Gaussian initial designs (points) and the
     fitted exponents against free DOFs and rod count."""
     k = RESOLUTIONS[-1]
+    cases = [
+        (
+            n,
+            coarse,
+            gaussian_initial(n),
+            gs.SimulationSettings(nodes_per_cell=k, coarse_nodes_per_cell=coarse),
+        )
+        for n in SCALING_N
+        for coarse in (None, *NESTED[k])
+    ]
+    timings = interleaved([(design, settings) for _, _, design, settings in cases], repeats)
     points = []
-    for n in SCALING_N:
-        design = gaussian_initial(n)
-        for coarse in (None, *NESTED[k]):
-            settings = gs.SimulationSettings(nodes_per_cell=k, coarse_nodes_per_cell=coarse)
-            runs = [timed(design, settings) for _ in range(repeats)]
-            result = runs[-1][0]
-            points.append(
-                dict(
-                    rods=2 * n,
-                    solve=solve_name(coarse),
-                    free_dofs=result.n_free,
-                    converged=result.converged,
-                    newton_iterations=result.iterations,
-                    median_ms=1e3 * np.median([r[1] for r in runs]),
-                    median_cpu_ms=1e3 * np.median([r[2] for r in runs]),
-                )
+    for (n, coarse, _, _), runs in zip(cases, timings, strict=True):
+        result = runs[-1][0]
+        points.append(
+            dict(
+                rods=2 * n,
+                solve=solve_name(coarse),
+                free_dofs=result.n_free,
+                converged=result.converged,
+                newton_iterations=result.iterations,
+                median_ms=1e3 * np.median([r[1] for r in runs]),
+                median_cpu_ms=1e3 * np.median([r[2] for r in runs]),
             )
-            print(f"scaling: {2 * n} rods {solve_name(coarse)}: {points[-1]['median_ms']:.1f} ms")
+        )
+        print(f"scaling: {2 * n} rods {solve_name(coarse)}: {points[-1]['median_ms']:.1f} ms")
     points = pd.DataFrame(points)
     exponents = []
     for solve, group in points.groupby("solve", sort=False):
