@@ -177,3 +177,23 @@ def test_dofmap_refuses_unknowns_of_the_wrong_size():
         dofmap.expand(np.array([1.0, 2.0]), np.zeros(3))
     with pytest.raises(ValueError, match="got \\(1,\\) unknowns and 2 DOFs"):
         dofmap.expand(np.array([1.0]), np.zeros(2))
+
+
+def test_graph_pattern_is_scipys_csr_of_the_arcs_and_gives_its_order():
+    """Sorted rows, repeated arcs once, empty rows kept; the ordering without format checks is
+    scipy's reverse Cuthill-McKee of the same matrix."""
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    rng = np.random.default_rng(3)
+    n = 40
+    i, j = rng.integers(0, n - 3, 300), rng.integers(0, n - 3, 300)  # 3 isolated nodes
+    i, j = np.concatenate([i, j, i[:50]]), np.concatenate([j, i, j[:50]])  # symmetric, repeats
+    indptr, indices = assembly.graph_pattern(n, i, j)
+    reference = coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n)).tocsr()
+    assert indptr.dtype == indices.dtype == np.int32
+    np.testing.assert_array_equal(indptr, reference.indptr)
+    np.testing.assert_array_equal(indices, reference.indices)
+    np.testing.assert_array_equal(
+        assembly.reverse_cuthill_mckee_of(indptr, indices, n),
+        reverse_cuthill_mckee(reference, symmetric_mode=True),
+    )

@@ -27,10 +27,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from gridshell.design.layout import GridLayout
+from gridshell.solvers.assembly import graph_pattern, reverse_cuthill_mckee_of
 
 NETWORK_JOINTS = ("shared", "spring")
 
@@ -216,8 +215,7 @@ def _bandwidth_order(n_nodes: int, edges: np.ndarray, stencils: np.ndarray) -> n
     """Reverse Cuthill-McKee order of the node graph (nodes joined by edges or stencils)."""
     ij = np.concatenate([edges, stencils[:, [0, 2]]])
     i, j = np.concatenate([ij[:, 0], ij[:, 1]]), np.concatenate([ij[:, 1], ij[:, 0]])
-    graph = csr_matrix((np.ones(len(i)), (i, j)), shape=(n_nodes, n_nodes))  # both directions
-    return np.asarray(reverse_cuthill_mckee(graph, symmetric_mode=True))
+    return reverse_cuthill_mckee_of(*graph_pattern(n_nodes, i, j), n_nodes)  # both directions
 
 
 def single_rod_network(start, end, n_edges: int, final_start=None, final_end=None) -> RodNetwork:

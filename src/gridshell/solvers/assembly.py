@@ -97,6 +97,47 @@ def _csc_pattern(unknowns, n):
 
 
 @njit(cache=True)
+def graph_pattern(n, i, j):
+    """CSR pattern (indptr, indices; int32) of the n-node graph with the arcs (i[k], j[k]):
+    each row's columns sorted, a repeated arc once (what scipy's COO to CSR conversion gives,
+    without its format checks). Rows are short (a node's few neighbours): insertion sort."""
+    indptr = np.zeros(n + 1, np.int32)
+    for k in range(i.shape[0]):
+        indptr[i[k] + 1] += 1
+    for r in range(n):
+        indptr[r + 1] += indptr[r]
+    indices = np.empty(i.shape[0], np.int32)
+    fill = indptr[:-1].copy()
+    for k in range(i.shape[0]):
+        indices[fill[i[k]]] = j[k]
+        fill[i[k]] += 1
+    count = 0
+    for r in range(n):
+        first = count
+        for p in range(indptr[r], indptr[r + 1]):
+            value = indices[p]
+            q = count  # insert value into the sorted indices[first:count], once
+            while q > first and indices[q - 1] > value:
+                q -= 1
+            if q > first and indices[q - 1] == value:
+                continue
+            for s in range(count, q, -1):
+                indices[s] = indices[s - 1]
+            indices[q] = value
+            count += 1
+        indptr[r] = first
+    indptr[n] = count
+    return indptr, indices[:count]
+
+
+def reverse_cuthill_mckee_of(indptr: np.ndarray, indices: np.ndarray, n: int) -> np.ndarray:
+    """scipy's reverse Cuthill-McKee order (int32, as scipy gives it) of the symmetric pattern
+    ``indptr``, ``indices`` (int32, rows sorted, no duplicates)."""
+    pattern = csr_matrix((np.ones(len(indices)), indices, indptr), shape=(n, n), copy=False)
+    return reverse_cuthill_mckee(pattern, symmetric_mode=True)
+
+
+@njit(cache=True)
 def _csc_slots(unknowns, indptr, indices):
     """Slot in the CSC data of every entry (e, a, b) of elements with unknowns (k, d): the
     position of row unknowns[e, a] in column unknowns[e, b] (binary search), -1 where either
@@ -301,10 +342,9 @@ class DofAssembler:
         narrower of the given order and reverse Cuthill-McKee; the entries are None when the
         band does not pay."""
         n = self.n
-        pattern = csr_matrix((np.ones(len(self._indices)), self._indices, self._indptr), (n, n))
         candidates = [np.arange(n)]
         if n > 0:
-            candidates.append(reverse_cuthill_mckee(pattern, symmetric_mode=True))
+            candidates.append(reverse_cuthill_mckee_of(self._indptr, self._indices, n))
         best = None
         for perm in candidates:
             inverse = np.empty(n, dtype=np.int64)
