@@ -18,6 +18,7 @@ model evaluates all elements. Positions only: the centreline model without sprin
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -73,21 +74,17 @@ def mirror_orbits(network: RodNetwork, dofmap: DofMap, n_dofs: int) -> MirrorOrb
     if len(group) == 1 or n_dofs != 3 * network.n_nodes:
         return None
     # a generic state of the map (zero outside it, which every mirror keeps) shows its mirrors
-    generic = dofmap.expand(
-        np.random.default_rng(0).standard_normal(dofmap.n_reduced), np.zeros(n_dofs)
-    )
-    x = generic.reshape(-1, 3)
+    generic = dofmap.expand(_generic_unknowns(dofmap.n_reduced), np.zeros(n_dofs))
     scale = max(1.0, float(np.abs(network.rest_positions).max()))
     tolerance = SYMMETRY_TOL * scale
     mirrors = np.array([g for g, _ in group])  # (G, 3, 3), signed permutations
     perms = np.array([perm for _, perm in group])  # (G, N)
-    # x[perm] - x g^T for all mirrors at once (exact: each image coordinate is one of x's)
-    kept = np.abs(x[perms] - x @ mirrors.transpose(0, 2, 1)).max(axis=(1, 2)) <= tolerance
+    kept = _mirrors_keep(generic.reshape(-1, 3), mirrors, perms, tolerance)
     if kept.sum() == 1:
         return None
     mirrors, perms = mirrors[kept], perms[kept]
-    edges, edge_weights = _representatives(network.edges, perms, network.n_nodes)
-    stencils, stencil_weights = _representatives(network.stencils, perms, network.n_nodes)
+    edges, edge_weights = _representatives(network, "edges", perms)
+    stencils, stencil_weights = _representatives(network, "stencils", perms)
     element_dofs = [node_dofs(network.edges[edges]), node_dofs(network.stencils[stencils])]
     mapped = np.zeros(n_dofs, dtype=bool)
     mapped[dofmap.full] = True
@@ -107,32 +104,62 @@ def mirror_orbits(network: RodNetwork, dofmap: DofMap, n_dofs: int) -> MirrorOrb
     )
 
 
-def _dof_images(
-    mirrors: np.ndarray, perms: np.ndarray, nodes: np.ndarray
-) -> tuple[np.ndarray, ...]:
+@njit(cache=True)
+def _dof_images(mirrors, perms, nodes):
     """(image DOF, source DOF, sign) of the position DOFs of ``nodes`` under the signed
     permutation matrices ``mirrors`` (G, 3, 3) with their node permutations ``perms`` (G, N):
     a state the mirrors keep has x[perm[n], a] = sign x[n, b] with g[a, b] = sign the one
-    non-zero of row a."""
-    if not len(mirrors):
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0)
-    column = np.argmax(np.abs(mirrors), axis=2)  # (G, 3)
-    sign = np.take_along_axis(mirrors, column[:, :, None], axis=2)[:, :, 0]  # (G, 3)
-    image = 3 * perms[:, nodes][:, :, None] + np.arange(3)  # (G, n, 3)
-    source = 3 * nodes[None, :, None] + column[:, None, :]
-    return image.ravel(), source.ravel(), np.broadcast_to(sign[:, None, :], image.shape).ravel()
+    non-zero of row a. Ordered by mirror, node, coordinate."""
+    count = mirrors.shape[0] * nodes.shape[0] * 3
+    image = np.empty(count, np.int64)
+    source = np.empty(count, np.int64)
+    sign = np.empty(count)
+    k = 0
+    for g in range(mirrors.shape[0]):
+        for n in nodes:
+            for a in range(3):
+                b = np.argmax(np.abs(mirrors[g, a]))
+                image[k] = 3 * perms[g, n] + a
+                source[k] = 3 * n + b
+                sign[k] = mirrors[g, a, b]
+                k += 1
+    return image, source, sign
 
 
-def _representatives(rows: np.ndarray, perms: np.ndarray, n_nodes: int):
-    """(index of each orbit's first element, orbit size) of the elements with node ``rows``
-    (k, 2 or 3, ordered along a rod) under the mirrors with node permutations ``perms``
+@lru_cache(maxsize=64)
+def _generic_unknowns(n: int) -> np.ndarray:
+    """A fixed generic vector of n unknowns (read-only): no mirror keeps a state by chance."""
+    values = np.random.default_rng(0).standard_normal(n)
+    values.setflags(write=False)
+    return values
+
+
+@njit(cache=True)
+def _mirrors_keep(x, mirrors, perms, tolerance):
+    """Per mirror g (G, 3, 3) with node permutation perm: is |x[perm] - x g^T| <= tolerance
+    everywhere, for node positions x (N, 3)? (Exact: each image coordinate is one of x's.)"""
+    kept = np.empty(mirrors.shape[0], np.bool_)
+    for g in range(mirrors.shape[0]):
+        kept[g] = True
+        for i in range(x.shape[0]):
+            for a in range(3):
+                image = mirrors[g, a, 0] * x[i, 0] + mirrors[g, a, 1] * x[i, 1]
+                image += mirrors[g, a, 2] * x[i, 2]
+                if not abs(x[perms[g, i], a] - image) <= tolerance:
+                    kept[g] = False
+    return kept
+
+
+def _representatives(network: RodNetwork, family: str, perms: np.ndarray):
+    """(index of each orbit's first element, orbit size) of the elements of ``family``
+    ("edges" or "stencils") of ``network`` under the mirrors with node permutations ``perms``
     (G, N), the identity among them; an element and its reverse are one element."""
-    if len(rows) == 0:
+    if len(getattr(network, family)) == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
-    images = element_images(rows, perms, n_nodes)
+    images = element_images(network, family, perms)
     if np.any(images < 0):
         raise ValueError("a mirror of the network's group maps an element onto none")
     first = images.min(axis=0)
-    size = np.bincount(first, minlength=len(rows))
+    size = np.bincount(first, minlength=images.shape[1])
     representatives = np.flatnonzero(size)  # np.unique(first), without its sort
     return representatives, size[representatives].astype(float)

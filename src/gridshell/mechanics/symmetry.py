@@ -134,18 +134,23 @@ def _element_key(first, middle, last, n_nodes):
 
 
 @njit(cache=True)
-def element_images(rows, perms, n_nodes):
-    """The image of every element (edge or stencil: node rows (k, 2 or 3), ordered along a
-    rod) under each node permutation of ``perms`` (G, N): its index in ``rows``, an element and
-    its reverse being one, or -1 where the image is no element; (G, k)."""
+def _element_index(rows, n_nodes):
+    """(order, sorted keys) of the elements with node ``rows`` (k, 2 or 3): their
+    :func:`_element_key`, stably sorted (the first of equal elements comes first)."""
     k, width = rows.shape
     has_middle = width == 3
     own = np.empty(k, np.int64)
     for e in range(k):
         mid = rows[e, 1] if has_middle else 0
         own[e] = _element_key(rows[e, 0], mid, rows[e, width - 1], n_nodes)
-    order = np.argsort(own, kind="mergesort")  # stable: the first of equal elements wins
-    keys = own[order]
+    order = np.argsort(own, kind="mergesort")
+    return order, own[order]
+
+
+@njit(cache=True)
+def _images(rows, perms, n_nodes, order, keys):
+    k, width = rows.shape
+    has_middle = width == 3
     out = np.full((perms.shape[0], k), -1, np.int64)
     for g in range(perms.shape[0]):
         perm = perms[g]
@@ -158,13 +163,24 @@ def element_images(rows, perms, n_nodes):
     return out
 
 
+def element_images(network: RodNetwork, family: str, perms: np.ndarray) -> np.ndarray:
+    """The image of every element of ``family`` ("edges" or "stencils": node rows ordered
+    along a rod) under each node permutation of ``perms`` (G, N): its index in that family,
+    an element and its reverse being one, or -1 where the image is no element; (G, k). The
+    elements' sorted keys are found once per network."""
+    rows = getattr(network, family)
+    index = network.derived(
+        ("element_index", family), lambda net: _element_index(rows, net.n_nodes)
+    )
+    return _images(rows, perms, network.n_nodes, *index)
+
+
 def _is_symmetry(network: RodNetwork, g: np.ndarray, perm: np.ndarray, tol: float) -> bool:
     """Does g (with its node permutation) map the elements onto elements and the prescribed
     ends' final positions onto each other? (A permutation maps distinct elements onto distinct
     ones, so onto all of them.)"""
-    n = network.n_nodes
-    for rows in (network.edges, network.stencils):
-        if len(rows) and np.any(element_images(rows, perm[None, :], n) < 0):
+    for family in ("edges", "stencils"):
+        if np.any(element_images(network, family, perm[None, :]) < 0):
             return False
     return _ends_map(network.fixed_nodes, network.fixed_final, perm, g, tol)
 
@@ -242,6 +258,22 @@ def _fixed_space(stabiliser: np.ndarray) -> np.ndarray:
     if not np.array_equal(exact, stabiliser):
         raise ValueError("mirrors must be signed permutation matrices (entries 0 and +-1)")
     return _fixed_space_of(exact.tobytes())
+
+
+def _fixed_spaces(mirrors: np.ndarray, kinds: np.ndarray) -> np.ndarray:
+    """(K, 3, 3): :func:`_fixed_space` of each stabiliser given as a bit mask over ``mirrors``
+    (G, 3, 3) in ``kinds`` (K,), found once per group and set of masks (read-only)."""
+    return _fixed_spaces_of(np.asarray(mirrors, dtype=float).tobytes(), tuple(kinds.tolist()))
+
+
+@cache
+def _fixed_spaces_of(mirror_bytes: bytes, kinds: tuple[int, ...]) -> np.ndarray:
+    mirrors = np.frombuffer(mirror_bytes).reshape(-1, 3, 3)
+    bases = np.array(
+        [_fixed_space(mirrors[(k >> np.arange(len(mirrors))) & 1 == 1]) for k in kinds]
+    )
+    bases.setflags(write=False)
+    return bases
 
 
 @cache
@@ -325,9 +357,7 @@ def symmetric_dofmap(
     # the stabiliser of each representative as a bit mask over the mirrors (G <= 8)
     masks = (stabilisers << np.arange(len(group))[:, None]).sum(axis=0)
     kinds, kind_of_rep = np.unique(masks, return_inverse=True)
-    bases = np.array(
-        [_fixed_space(mirrors[(kind >> np.arange(len(group))) & 1 == 1]) for kind in kinds]
-    )
+    bases = _fixed_spaces(mirrors, kinds)
     basis = bases[kind_of_rep.ravel()]  # (R, 3, 3)
     width = (np.abs(basis).sum(axis=1) > 0).sum(axis=1)  # unknowns per orbit
     offset = np.concatenate([[0], np.cumsum(width)])
