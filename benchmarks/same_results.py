@@ -2,9 +2,10 @@
 
 Solves the four Table 2 designs at 2, 4 and 8 edges per cell and the 26-rod initial Gaussian
 design at 4, and either saves the outcomes or compares them with saved ones: the same iteration
-counts, steps, status, stability and branch selection, node positions within ``--distance`` (m)
-and every fitness measure within ``--rtol`` (relative). Run ``save`` with the old code on the
-path and ``check`` with the new::
+counts, steps, status, stability and branch selection, node positions within ``--distance`` (m),
+every fitness measure within ``--rtol`` (relative) and the axial strains, bending stresses,
+curvatures and least bending radii within ``--rtol`` of their largest. Run ``save`` with the
+old code on the path and ``check`` with the new::
 
     PYTHONPATH=<old>/src python benchmarks/same_results.py save /tmp/reference.pkl
     PYTHONPATH=<new>/src python benchmarks/same_results.py check /tmp/reference.pkl
@@ -31,6 +32,8 @@ FITS = (
     "station_mean_distance",
     "station_max_distance",
 )
+#: Per-edge and per-rod results compared entry by entry (relative to the largest).
+FIELDS = ("strain", "bending", "curvature", "rod_min_bending_radius")
 
 
 def cases():
@@ -49,6 +52,8 @@ def outcome(design, nodes_per_cell: int) -> dict:
         **{key: getattr(result, key) for key in EXACT if key != "stable"},
         "stable": result.stability.stable,
         **{key: getattr(result.fit, key) for key in FITS},
+        "strain": result.strain,
+        **{key: getattr(result.stresses, key) for key in FIELDS[1:]},
     }
 
 
@@ -61,6 +66,14 @@ def differences(old: dict, new: dict, distance: float, rtol: float) -> list[str]
     for key in FITS:
         if abs(new[key] - old[key]) > rtol * abs(old[key]):
             found.append(f"{key} {old[key]!r} -> {new[key]!r}")
+    for key in FIELDS:
+        finite = np.isfinite(old[key])
+        if not np.array_equal(finite, np.isfinite(new[key])):
+            found.append(f"{key}: other entries finite")
+            continue
+        gap = np.abs(new[key][finite] - old[key][finite]).max(initial=0.0)
+        if gap > rtol * np.abs(old[key][finite]).max(initial=0.0):
+            found.append(f"{key} up to {gap:.3g} apart")
     return found
 
 

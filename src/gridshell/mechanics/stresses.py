@@ -30,9 +30,11 @@ bends every rod of a shape that fits it, so the fibre stress is at least E c_min
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from gridshell.mechanics.energies.frames import HAIRPIN_FLOOR
 from gridshell.mechanics.network import RodNetwork
@@ -40,13 +42,24 @@ from gridshell.mechanics.section import Section
 from gridshell.surfaces.targets import Target
 
 
+@njit(cache=True)
 def curvature_binormals(x: np.ndarray, stencils: np.ndarray) -> np.ndarray:
-    """kappa_b = 2 (e0 x e1) / (|e0||e1| + e0.e1) of every stencil (s, 3), dimensionless."""
-    e0 = x[stencils[:, 1]] - x[stencils[:, 0]]
-    e1 = x[stencils[:, 2]] - x[stencils[:, 1]]
-    l0l1 = np.linalg.norm(e0, axis=1) * np.linalg.norm(e1, axis=1)
-    denominator = np.maximum(l0l1 + np.einsum("ij,ij->i", e0, e1), HAIRPIN_FLOOR * l0l1)
-    return 2.0 * np.cross(e0, e1) / denominator[:, None]
+    """kappa_b = 2 (e0 x e1) / (|e0||e1| + e0.e1) of every stencil (s, 3), dimensionless; the
+    denominator is kept at least ``HAIRPIN_FLOOR`` |e0||e1| (a folded stencil stays finite).
+    One compiled pass, in the arithmetic order of the numpy expression it replaces."""
+    out = np.empty((stencils.shape[0], 3))
+    for k in range(stencils.shape[0]):
+        a, b, c = stencils[k, 0], stencils[k, 1], stencils[k, 2]
+        u0, u1, u2 = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1], x[b, 2] - x[a, 2]
+        v0, v1, v2 = x[c, 0] - x[b, 0], x[c, 1] - x[b, 1], x[c, 2] - x[b, 2]
+        l0l1 = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2) * math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        bent = l0l1 + ((u0 * v0 + u2 * v2) + u1 * v1)  # the order of numpy's einsum
+        floor = HAIRPIN_FLOOR * l0l1
+        denominator = bent if (bent >= floor or bent != bent) else floor  # as np.maximum
+        out[k, 0] = 2.0 * (u1 * v2 - u2 * v1) / denominator
+        out[k, 1] = 2.0 * (u2 * v0 - u0 * v2) / denominator
+        out[k, 2] = 2.0 * (u0 * v1 - u1 * v0) / denominator
+    return out
 
 
 @dataclass(frozen=True)
@@ -129,15 +142,39 @@ def rod_stresses(
     curvature = _per_edge(network, np.hypot(kappa[:, 0], kappa[:, 1]))
     u = utilisation(section, axial, bending, shear)
     n_rods = len(network.rods)
-    rod_edges = [np.flatnonzero(network.edge_rod == r) for r in range(n_rods)]
     with np.errstate(divide="ignore"):
-        min_radius = np.array([1.0 / curvature[e].max(initial=0.0) for e in rod_edges])
+        min_radius = 1.0 / _rod_max(network.edge_rod, n_rods, curvature)
     if u is None:
         rod_u = rod_edge = None
     else:
-        rod_edge = np.array([e[np.argmax(u[e])] for e in rod_edges], dtype=np.int64)
+        rod_edge = _rod_argmax(network.edge_rod, n_rods, u)
         rod_u = u[rod_edge]
     return RodStresses(axial, bending, shear, curvature, u, rod_u, rod_edge, min_radius)
+
+
+@njit(cache=True)
+def _rod_max(edge_rod, n_rods, values):
+    """Per rod, the largest of ``values`` (per edge) over its edges and 0 (NaN if any is),
+    as ``values[edges].max(initial=0.0)``."""
+    out = np.zeros(n_rods)
+    for e in range(edge_rod.shape[0]):
+        r, v = edge_rod[e], values[e]
+        if not out[r] >= v and out[r] == out[r]:  # np.maximum: a NaN wins
+            out[r] = v
+    return out
+
+
+@njit(cache=True)
+def _rod_argmax(edge_rod, n_rods, values):
+    """Per rod, the edge of its largest ``values`` (the first of equal ones, the first NaN if
+    any), as ``edges[np.argmax(values[edges])]`` with the rod's edges in increasing order."""
+    out = np.full(n_rods, -1, np.int64)
+    for e in range(edge_rod.shape[0]):
+        r, v = edge_rod[e], values[e]
+        best = out[r]
+        if best < 0 or (values[best] == values[best] and (v > values[best] or v != v)):
+            out[r] = e
+    return out
 
 
 def least_curvature(target: Target, samples: int = 24, rim: float = 0.95) -> float:
