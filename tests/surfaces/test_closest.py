@@ -6,7 +6,12 @@ import pytest
 from scipy.spatial import cKDTree
 
 from gridshell.surfaces import formula_target
-from gridshell.surfaces.closest import closest_on_rim, closest_on_semi_ellipsoid
+from gridshell.surfaces.closest import (
+    closest_on_rim,
+    closest_on_semi_ellipsoid,
+    distances,
+    nearer_of,
+)
 
 
 def _dense_surface(t, n=500):
@@ -181,3 +186,21 @@ def test_points_on_the_rim_are_their_own_closest_points(targets):
     np.testing.assert_allclose(q, p, atol=1e-15)
     assert np.all(d <= 1e-15)
     assert np.all(np.isnan(t._chart_projector.project(p, np.ones(9, dtype=bool))))
+
+
+def test_nearer_of_two_candidates_second_wins_ties_and_nan_loses():
+    p = np.zeros((3, 3))
+    first = np.array([[1.0, 0, 0], [0, 2.0, 0], [0, 0, 3.0]])
+    second = np.array([[0, 1.0, 0], [0, 0, 1.0], [np.nan, 0, 0]])
+    to_first = distances(p, first)
+    np.testing.assert_array_equal(to_first, np.linalg.norm(p - first, axis=1))
+    points, dist = nearer_of(p, first, to_first, second)
+    np.testing.assert_array_equal(points, [second[0], second[1], first[2]])
+    np.testing.assert_array_equal(dist, [1.0, 1.0, 3.0])
+
+
+def test_closest_on_the_circle_is_radial_and_the_centre_goes_to_the_x_axis():
+    p = np.array([[3.0, 4.0, 7.0], [0.0, 0.0, 1.0], [-2.0, 0.0, 0.0]])
+    np.testing.assert_allclose(
+        closest_on_rim(p, (10.0, 10.0)), [[6.0, 8.0, 0.0], [10.0, 0.0, 0.0], [-10.0, 0.0, 0.0]]
+    )

@@ -82,19 +82,20 @@ def chart_newton(position_source: str, jet_source: str):
                 outward = (w1 * w1 + w2 * w2 >= 1.0 - RIM_BAND) and (w1 * d1 + w2 * d2 > 0)
                 if not size > 1e-14 or outward:
                     break
-                trusted = size < SETTLED
                 alpha = _step_limit(w1, w2, d1, d2)
+                if size < SETTLED:  # the last step, taken without a line search
+                    w1, w2 = w1 + alpha * d1, w2 + alpha * d2
+                    break
+                en = e
                 for _ in range(LINE_SEARCH_HALVINGS):
                     xn, yn = w1 + alpha * d1, w2 + alpha * d2
                     en = energy(p[i], xn, yn, position)
-                    if trusted or en < e:
+                    if en < e:
                         break
                     alpha = 0.5 * alpha
-                if not (trusted or en < e):
+                if not en < e:
                     break  # no descent left
                 w1, w2, e = xn, yn, en
-                if trusted:
-                    break
             xi[i], eta[i] = w1, w2
 
     return newton

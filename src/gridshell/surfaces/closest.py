@@ -10,8 +10,11 @@ distances for every rod node, so everything is vectorised over points
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import sympy
+from numba import njit
 from scipy.spatial import cKDTree
 
 from gridshell.surfaces.chart_newton import RIM_BAND, chart_newton, scalar_source
@@ -164,12 +167,50 @@ def closest_on_rim(p: np.ndarray, rim: tuple[float, float]) -> np.ndarray:
     radial projection on a circle (the centre goes to (a, 0)), else the ellipse projection."""
     a, b = rim
     if a == b:
-        rho = np.hypot(p[:, 0], p[:, 1])[:, None]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            q = np.where(rho > 0, a * p[:, :2] / rho, np.array([a, 0.0]))
-    else:
-        q = _project_to_ellipsoid(p[:, :2], rim)
+        return _closest_on_circle(np.ascontiguousarray(p, dtype=float), float(a))
+    q = _project_to_ellipsoid(p[:, :2], rim)
     return np.column_stack([q, np.zeros(len(p))])
+
+
+@njit(cache=True)
+def _closest_on_circle(p, radius):
+    """Radial projection (N, 3) of points p onto the circle of ``radius`` (m) at z = 0; the
+    centre (or a NaN point) goes to (radius, 0, 0)."""
+    out = np.zeros((p.shape[0], 3))
+    for i in range(p.shape[0]):
+        rho = math.hypot(p[i, 0], p[i, 1])
+        if rho > 0:
+            out[i, 0] = radius * p[i, 0] / rho
+            out[i, 1] = radius * p[i, 1] / rho
+        else:
+            out[i, 0] = radius
+    return out
+
+
+@njit(cache=True)
+def distances(p, q):
+    """|p - q| per row (N,) of two point sets (N, 3), m (summed x, y, z, as numpy's norm)."""
+    out = np.empty(p.shape[0])
+    for i in range(p.shape[0]):
+        dx, dy, dz = p[i, 0] - q[i, 0], p[i, 1] - q[i, 1], p[i, 2] - q[i, 2]
+        out[i] = math.sqrt(dx * dx + dy * dy + dz * dz)
+    return out
+
+
+@njit(cache=True)
+def nearer_of(p, first, to_first, second):
+    """Per row the nearer to p of two candidate points (N, 3) and its distance, ``to_first``
+    the distances of ``first``: ``first`` where strictly nearer or where ``second`` is NaN."""
+    points = np.empty_like(first)
+    out = np.empty(p.shape[0])
+    for i in range(p.shape[0]):
+        dx, dy, dz = p[i, 0] - second[i, 0], p[i, 1] - second[i, 1], p[i, 2] - second[i, 2]
+        to_second = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if to_first[i] < to_second or to_second != to_second:
+            points[i], out[i] = first[i], to_first[i]
+        else:
+            points[i], out[i] = second[i], to_second
+    return points, out
 
 
 def closest_on_hemisphere(p: np.ndarray, radius: float, rim: tuple[float, float]) -> np.ndarray:
@@ -252,17 +293,7 @@ class ChartProjector:
         lift = p[:, 2] - self._height(x, y)  # height of p above the surface, m
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             f_x, f_y = (np.broadcast_to(f(x, y), x.shape) for f in self._slope)
-            along = lift / (1.0 + f_x**2 + f_y**2)
-            dx, dy = along * f_x, along * f_y
-        steep = ~(np.isfinite(dx) & np.isfinite(dy))  # vertical tangents at a cap's rim
-        u = np.where(steep, x, x + dx) / self._a
-        v = np.where(steep, y, y + dy) / self._b
-        rho = np.hypot(u, v)
-        # the chart point over (x, y): σ (2 − σ) = ρ², kept off the rim fold
-        sigma = np.minimum(1.0 - np.sqrt(np.maximum(1.0 - rho**2, 0.0)), 1.0 - RIM_BAND)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            scale = np.where(rho > 0, np.sqrt(sigma) / rho, 0.0)
-        xi, eta = u * scale, v * scale
+            xi, eta = _tangent_seeds(x, y, lift, f_x, f_y, self._a, self._b)
         far = ~(np.abs(lift) <= self._near)
         if far.any():
             xi[far], eta[far] = self._seeds[self._tree.query(p[far])[1]].T
@@ -286,6 +317,31 @@ class ChartProjector:
         out = np.full((len(p), 3), np.nan)
         out[todo] = np.column_stack([x, y, self._height(x, y)])  # no formula work on NaN rows
         return out
+
+
+@njit(cache=True, error_model="numpy")
+def _tangent_seeds(x, y, lift, f_x, f_y, a, b):
+    """Chart seeds (ξ, η) of points at (x, y) (m) ``lift`` above the surface with slopes f_x,
+    f_y there: the chart point over the foot of one Gauss-Newton step onto the tangent plane
+    (over (x, y) itself where that step is not finite: vertical tangents at a cap's rim),
+    with σ (2 − σ) = ρ² kept off the rim fold. In the arithmetic order of the numpy
+    expression it replaces (NaN-propagating min / max)."""
+    xi, eta = np.empty(x.shape[0]), np.empty(x.shape[0])
+    for i in range(x.shape[0]):
+        fx, fy = f_x[i], f_y[i]
+        along = lift[i] / (1.0 + fx * fx + fy * fy)
+        dx, dy = along * fx, along * fy
+        steep = not (math.isfinite(dx) and math.isfinite(dy))
+        u = (x[i] if steep else x[i] + dx) / a
+        v = (y[i] if steep else y[i] + dy) / b
+        rho = math.hypot(u, v)
+        radicand = 1.0 - rho * rho
+        radicand = radicand if (radicand >= 0.0 or radicand != radicand) else 0.0
+        sigma = 1.0 - math.sqrt(radicand)
+        sigma = sigma if (sigma <= 1.0 - RIM_BAND or sigma != sigma) else 1.0 - RIM_BAND
+        scale = math.sqrt(sigma) / rho if rho > 0 else 0.0
+        xi[i], eta[i] = u * scale, v * scale
+    return xi, eta
 
 
 def _largest_curvature(jet: np.ndarray) -> np.ndarray:

@@ -27,6 +27,8 @@ from gridshell.surfaces.closest import (
     closest_on_hemisphere,
     closest_on_rim,
     closest_on_semi_ellipsoid,
+    distances,
+    nearer_of,
 )
 from gridshell.surfaces.formula import HeightFormula, parse_height_formula
 
@@ -340,19 +342,17 @@ class Target:
             axes = (self.params["a_E"], self.params["b_E"], self.params["c_E"])
             q = closest_on_semi_ellipsoid(p, axes, rim)
         else:
-            return self._closest_by_chart(p, rim)
-        return q, np.linalg.norm(p - q, axis=1)
+            return self._closest_by_chart(np.ascontiguousarray(p, dtype=float), rim)
+        return q, distances(p, q)
 
     def _closest_by_chart(self, p: np.ndarray, rim) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`closest_points` of a graph without an exact projection: the nearer of the
         chart's local minimum and the rim (NaN chart rows lose); a point on the rim (a rod end)
         is its own closest point, with no chart search. Each distance is computed once."""
         on_rim = closest_on_rim(p, rim)
-        to_rim = np.linalg.norm(p - on_rim, axis=1)
+        to_rim = distances(p, on_rim)
         on_chart = self._chart_projector.project(p, to_rim <= _ON_RIM * max(rim))
-        to_chart = np.linalg.norm(p - on_chart, axis=1)
-        by_rim = (to_rim < to_chart) | np.isnan(to_chart)  # the rim is nearer
-        return np.where(by_rim[:, None], on_rim, on_chart), np.where(by_rim, to_rim, to_chart)
+        return nearer_of(p, on_rim, to_rim, on_chart)
 
     @cached_property
     def _chart_projector(self) -> ChartProjector:
