@@ -10,15 +10,11 @@ from gridshell.design.design import paper_design
 from gridshell.mechanics.centreline import CentrelineModel
 from gridshell.mechanics.energies.frames import material_frames
 from gridshell.mechanics.full import FullModel
+from gridshell.mechanics.mirror_images import node_matcher
 from gridshell.mechanics.network import gridshell_network
 from gridshell.mechanics.presets import rod_section
 from gridshell.mechanics.section import Section
-from gridshell.mechanics.symmetry import (
-    mirror_dofs,
-    node_matcher,
-    symmetric_dofmap,
-    symmetry_group,
-)
+from gridshell.mechanics.symmetry import mirror_dofs, symmetric_dofmap, symmetry_group
 from gridshell.simulation import SimulationSettings, simulate
 from gridshell.simulation.simulate import force_tolerance
 from gridshell.solvers.linalg import lowest_mode, single_threaded_blas

@@ -23,8 +23,9 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
+from gridshell.mechanics.mirror_images import element_images
 from gridshell.mechanics.network import RodNetwork
-from gridshell.mechanics.symmetry import element_images, symmetry_group
+from gridshell.mechanics.symmetry import symmetry_group
 from gridshell.solvers.assembly import DofAssembler
 from gridshell.solvers.dofmap import DofMap, node_dofs
 
