@@ -4,7 +4,7 @@ A solve allocates and frees arrays of a few MB many times (Hessian bands, their 
 shifted copies: the 26-rod grid's band at 4 edges per cell is 4 MB). With glibc's defaults,
 memory freed at the top of the heap is given back to the system, and arrays above the
 (adaptive) mmap threshold are mapped afresh, so the next solve touches new pages and the
-kernel zero-fills every one of them: about 4500 page faults, 10-15 % of a 26-rod solve at 4
+kernel zero-fills every one of them: about 4700 page faults, 10-15 % of a 26-rod solve at 4
 edges per cell, depending on what the process ran before. With the settings below, freed
 memory stays in the heap and is reused: no page faults after the first solve. The process
 keeps its peak heap (its largest resident size does not grow), and the arithmetic is untouched.
