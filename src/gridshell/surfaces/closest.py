@@ -155,13 +155,6 @@ def _upper_critical_points(p: np.ndarray, axes) -> list[np.ndarray]:
     return candidates
 
 
-def nearer(p: np.ndarray, best: np.ndarray, candidate: np.ndarray) -> np.ndarray:
-    """Row-wise the nearer of two candidate point sets (N, 3) to p (NaN rows lose)."""
-    d_best = np.linalg.norm(best - p, axis=1)
-    d_cand = np.linalg.norm(candidate - p, axis=1)
-    return np.where(((d_cand < d_best) | np.isnan(d_best))[:, None], candidate, best)
-
-
 def closest_on_rim(p: np.ndarray, rim: tuple[float, float]) -> np.ndarray:
     """Closest points (N, 3) on the boundary ellipse with semi-axes ``rim`` (m) at z = 0: the
     radial projection on a circle (the centre goes to (a, 0)), else the ellipse projection."""
@@ -201,15 +194,14 @@ def distances(p, q):
 def nearer_of(p, first, to_first, second):
     """Per row the nearer to p of two candidate points (N, 3) and its distance, ``to_first``
     the distances of ``first``: ``first`` where strictly nearer or where ``second`` is NaN."""
+    to_second = distances(p, second)
     points = np.empty_like(first)
     out = np.empty(p.shape[0])
     for i in range(p.shape[0]):
-        dx, dy, dz = p[i, 0] - second[i, 0], p[i, 1] - second[i, 1], p[i, 2] - second[i, 2]
-        to_second = math.sqrt(dx * dx + dy * dy + dz * dz)
-        if to_first[i] < to_second or to_second != to_second:
+        if to_first[i] < to_second[i] or to_second[i] != to_second[i]:
             points[i], out[i] = first[i], to_first[i]
         else:
-            points[i], out[i] = second[i], to_second
+            points[i], out[i] = second[i], to_second[i]
     return points, out
 
 
@@ -238,7 +230,7 @@ def closest_on_semi_ellipsoid(p: np.ndarray, axes, rim: tuple[float, float]) -> 
         pb = p[below]
         best = closest_on_rim(pb, rim)
         for candidate in _upper_critical_points(pb, axes):
-            best = nearer(pb, best, candidate)
+            best = nearer_of(pb, candidate, distances(pb, candidate), best)[0]
         q[below] = best
     return q
 
